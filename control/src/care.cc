@@ -247,55 +247,95 @@ Outcome SchurSolve(Ws& ws, const CareOptions& options) {
 // Returns false when the equation is (numerically) singular.
 template <class Ws>
 bool SolveLyapunov(Ws& ws) {
-  const int n = ws.n;
   if constexpr (Ws::kS != kDyn) {
+    constexpr int n = Ws::kN;
     // Fixed n: the Lyapunov operator restricted to symmetric matrices, as an
     // n(n+1)/2 square linear system in the orthonormal basis E_ii,
-    // (E_ij + E_ji)/sqrt(2) (i > j), solved by LU with partial pivoting.
-    // Why not Bartels-Stewart here: for n = 6 it is a 21 x 21 LU (about 6k
-    // flops, no iteration) against a real Schur decomposition of Ac whose QR
-    // sweeps cost as much and vary from call to call; and the orthonormal
-    // basis makes the system's condition number that of the operator itself,
-    // so nothing is lost in accuracy. The cost grows as n^6, hence N <= 12.
+    // (E_ij + E_ji)/sqrt(2) (i > j), solved by Gaussian elimination with
+    // partial pivoting. Why not Bartels-Stewart here: for n = 6 it is a
+    // 21 x 21 elimination (about 3k multiply-adds, no iteration, no branch on
+    // the data) against a real Schur decomposition of Ac whose QR sweeps cost
+    // as much and vary from call to call; and the orthonormal basis makes the
+    // system's condition number that of the operator itself, so nothing is
+    // lost in accuracy. The cost grows as n^6, hence N <= 12.
     constexpr int kS = Ws::kS;
     constexpr double kRoot2 = 1.4142135623730951;
     auto index = [n](int i, int j) {  // i >= j, column-major lower triangle
       return j * n - j * (j - 1) / 2 + (i - j);
     };
+    // Column (i, j) of L is the coordinate vector of Ac'E + E Ac, E the basis
+    // matrix (i, j). With u = (row i of Ac)', Ac' e_i e_j' + e_j e_i' Ac =
+    // u e_j' + e_j u', whose (p, j) and (j, p) entries are u_p (2 u_j at
+    // (j, j)); in coordinates (off-diagonal entries times sqrt(2)) that is
+    // sqrt(2) u_p at (max(p, j), min(p, j)) and 2 u_j at (j, j).
+    ws.L.setZero();
     for (int j = 0; j < n; ++j) {
       for (int i = j; i < n; ++i) {
-        // L(E) = Ac'E + E Ac touches rows and columns i, j only. With
-        // r_k = (row k of Ac)', Ac' e_i e_j' = r_i e_j' and e_i e_j' Ac = e_i r_j'.
-        ws.T1.setZero();
-        const double c = i == j ? 1.0 : 1.0 / kRoot2;
-        ws.T1.col(j) += c * ws.Ac.row(i).transpose();
-        ws.T1.row(i) += c * ws.Ac.row(j);
-        if (i != j) {
-          ws.T1.col(i) += c * ws.Ac.row(j).transpose();
-          ws.T1.row(j) += c * ws.Ac.row(i);
-        }
         const int col = index(i, j);
-        for (int l = 0; l < n; ++l) {
-          ws.L(index(l, l), col) = ws.T1(l, l);
-          for (int k = l + 1; k < n; ++k) ws.L(index(k, l), col) = kRoot2 * ws.T1(k, l);
-        }
+        const double c = i == j ? 1.0 : 1.0 / kRoot2;
+        auto add_pair = [&](int row_of_ac, int at) {
+          for (int p = 0; p < n; ++p) {
+            const double u = c * ws.Ac(row_of_ac, p);
+            if (p == at) {
+              ws.L(index(at, at), col) += 2.0 * u;
+            } else {
+              ws.L(p > at ? index(p, at) : index(at, p), col) += kRoot2 * u;
+            }
+          }
+        };
+        add_pair(i, j);
+        if (i != j) add_pair(j, i);
       }
     }
     for (int l = 0; l < n; ++l) {
       ws.rhs(index(l, l)) = -ws.W(l, l);
       for (int k = l + 1; k < n; ++k) ws.rhs(index(k, l)) = -kRoot2 * ws.W(k, l);
     }
-    ws.l_lu.compute(ws.L);
-    if (!(ws.l_lu.rcond() >= kEps)) return false;
-    const Eigen::Matrix<double, kS, 1> x = ws.l_lu.solve(ws.rhs);
+    // Gaussian elimination with partial pivoting, in place (column-major, so
+    // the inner loops run down contiguous columns). A pivot below
+    // kS eps max|L| means a (numerically) singular operator: Ac has
+    // eigenvalues lambda_i + lambda_j = 0, so the gain is not stabilising.
+    auto& a = ws.L;
+    auto& b = ws.rhs;
+    const double tiny = kS * kEps * a.cwiseAbs().maxCoeff();
+    for (int k = 0; k < kS; ++k) {
+      int piv = k;
+      double big = std::abs(a(k, k));
+      for (int i = k + 1; i < kS; ++i) {
+        if (std::abs(a(i, k)) > big) {
+          big = std::abs(a(i, k));
+          piv = i;
+        }
+      }
+      if (!(big > tiny)) return false;
+      if (piv != k) {
+        for (int j = k; j < kS; ++j) std::swap(a(k, j), a(piv, j));
+        std::swap(b(k), b(piv));
+      }
+      const double inv = 1.0 / a(k, k);
+      for (int i = k + 1; i < kS; ++i) a(i, k) *= inv;
+      for (int j = k + 1; j < kS; ++j) {
+        const double akj = a(k, j);
+        if (akj == 0) continue;
+        for (int i = k + 1; i < kS; ++i) a(i, j) -= a(i, k) * akj;
+      }
+      const double bk = b(k);
+      for (int i = k + 1; i < kS; ++i) b(i) -= a(i, k) * bk;
+    }
+    for (int k = kS - 1; k >= 0; --k) {
+      double sum = b(k);
+      for (int j = k + 1; j < kS; ++j) sum -= a(k, j) * b(j);
+      b(k) = sum / a(k, k);
+    }
     for (int l = 0; l < n; ++l) {
-      ws.X(l, l) = x(index(l, l));
-      for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = x(index(k, l)) / kRoot2;
+      ws.X(l, l) = b(index(l, l));
+      for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = b(index(k, l)) / kRoot2;
     }
     return true;
   } else {
     // Dynamic n: Bartels-Stewart. Ac = U T U' (DGEES), then T'Y + Y T = -U'WU
     // (DTRSYL), X = U Y U'.
+    const int n = ws.n;
     ws.T = ws.Ac;
     int sdim = 0, info = 0;
     dgees_("V", "N", nullptr, &n, ws.T.data(), &n, &sdim, ws.wr.data(), ws.wi.data(),

@@ -1,8 +1,9 @@
-// CARE benchmarks on a TRMS-like problem: the model linearised at the
-// equilibrium alpha_v = 0.1, alpha_h = 0.2 rad (6 states, 2 inputs).
+// CARE benchmarks on a TRMS-like problem: the model linearised near the
+// equilibrium alpha_v = 0.1, alpha_h = 0.2 rad (6 states, 2 inputs),
+// Q = diag(200, 100, 10, 5, 1e-3, 1e-3), R = diag(1e3, 2e3).
 //   BM_CareCold         FixedCareSolver<6,2>::Solve (Schur, no heap)
-//   BM_CareWarm         FixedCareSolver<6,2>::SolveWarm from the solution at a
-//                       neighbouring state (one 10 ms sample away)
+//   BM_CareWarm         FixedCareSolver<6,2>::SolveWarm from the solution at
+//                       the previous sample (10 ms earlier on a trajectory)
 //   BM_CareDynamicCold  SolveCare (dynamic sizes), for comparison
 //   BM_CareDynamicWarm  SolveCareWarm (dynamic sizes, Bartels-Stewart)
 // Run: trms_bench --benchmark_filter=Care --benchmark_repetitions=5
@@ -29,15 +30,16 @@ const TrmsCare& Problem() {
     const trms::Equilibrium eq = trms::ComputeEquilibrium(p, 0.1, 0.2);
     if (!eq.converged) std::abort();
     TrmsCare c;
-    const trms::Linearization lin = trms::Linearize(p, eq.x, eq.u);
-    // The previous sample: a state 10 ms earlier on a trajectory through eq.x.
-    trms::StateVector x_prev = eq.x;
-    x_prev(trms::kAlphaV) -= 0.002;
-    x_prev(trms::kAlphaH) -= 0.003;
-    x_prev(trms::kDAlphaV) -= 0.2;
-    x_prev(trms::kDAlphaH) -= 0.3;
-    x_prev(trms::kOmegaM) -= 1.0;
-    const trms::Linearization lin_prev = trms::Linearize(p, x_prev, eq.u);
+    // A tracking state: the equilibrium's angles and rotor speeds, pitch and
+    // yaw moving at 0.2 and 0.3 rad/s. The previous sample, 10 ms earlier:
+    // angles 2 and 3 mrad back, rates 0.02 and 0.03 rad/s lower, main rotor
+    // 1 rad/s slower (the same steps as the warm-path test in care_test.cc).
+    trms::StateVector x = eq.x, step;
+    x(trms::kDAlphaV) = 0.2;
+    x(trms::kDAlphaH) = 0.3;
+    step << 0.002, 0.003, 0.02, 0.03, 1.0, 0.0;
+    const trms::Linearization lin = trms::Linearize(p, x, eq.u);
+    const trms::Linearization lin_prev = trms::Linearize(p, x - step, eq.u);
     if (!lin.ok || !lin_prev.ok) std::abort();
     c.A = lin.A;
     c.B = lin.B;

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include <cstdio>
 #include <cstdlib>
@@ -106,6 +107,21 @@ TEST_F(CareCli, RNotPositiveDefiniteExitsOne) {
       "r.json", R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 2]], "R": [[-1]]})");
   EXPECT_EQ(Run("care --in " + in), 1);
   EXPECT_EQ(nlohmann::json::parse(out_)["status"], "r_not_positive_definite");
+}
+
+TEST_F(CareCli, IndefiniteQIsRejectedUnlessThePsdCheckIsOff) {
+  // Q = diag(1, -0.01): symmetric, indefinite. SciPy would solve it.
+  const std::string in = Write(
+      "q.json",
+      R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, -0.01]], "R": [[1]]})");
+  EXPECT_EQ(Run("care --in " + in), 1);
+  EXPECT_EQ(nlohmann::json::parse(out_)["status"], "q_not_symmetric_psd");
+  EXPECT_EQ(Run("care --no-psd-check --in " + in), 0) << err_;
+  const nlohmann::json r = nlohmann::json::parse(out_);
+  EXPECT_EQ(r["status"], "success");
+  // x12 = 1, x22 = sqrt(q2 + 2 x12) = sqrt(1.99), x11 = x12 x22.
+  EXPECT_NEAR(r["X"][1][1].get<double>(), std::sqrt(1.99), 1e-14);
+  EXPECT_NEAR(r["X"][0][0].get<double>(), std::sqrt(1.99), 1e-14);
 }
 
 struct BadCase {

@@ -314,17 +314,18 @@ TrmsProblem TrmsAt(const StateVector& x, const InputVector& u) {
 }
 
 TEST(CareWarm, FollowsATrmsTrajectoryInOneToThreeSteps) {
-  // Samples 10 ms apart along a trajectory from the equilibrium at
-  // (0.1, 0.2) rad: pitch and yaw rates of 0.2 and 0.3 rad/s, the main rotor
-  // speeding up by 100 rad/s^2. Each warm solve starts from the previous X.
+  // Samples 10 ms apart along a trajectory near the equilibrium at
+  // (0.1, 0.2) rad: pitch and yaw at 0.2 and 0.3 rad/s, accelerating by 2
+  // and 3 rad/s^2, the main rotor speeding up by 100 rad/s^2. Each warm solve
+  // starts from the previous sample's X.
   const Equilibrium eq = ComputeEquilibrium(NominalParameters(), 0.1, 0.2);
   ASSERT_TRUE(eq.converged);
   StateVector dx;
   dx << 0.002, 0.003, 0.02, 0.03, 1.0, 0.0;
   auto state = [&](int k) {
     StateVector x = eq.x + k * dx;
-    x(kDAlphaV) = 0.2;
-    x(kDAlphaH) = 0.3;
+    x(kDAlphaV) += 0.2;
+    x(kDAlphaH) += 0.3;
     return x;
   };
   FixedCareSolver<6, 2> fixed, robust;
@@ -368,7 +369,9 @@ TEST(CareWarm, DynamicWarmPathEqualsRobustPath) {
       ASSERT_EQ(w.status, CareStatus::kSuccess) << w.message;
       EXPECT_TRUE(w.used_warm_start);
       EXPECT_FALSE(w.fell_back);
-      if (delta <= 1e-4) EXPECT_LE(w.newton_iterations, 3) << "n = " << n;
+      if (delta <= 1e-4) {
+        EXPECT_LE(w.newton_iterations, 3) << "n = " << n;
+      }
       std::printf("  delta %.0e, n = %2d: %d Newton steps\n", delta, n, w.newton_iterations);
       EXPECT_LE((w.X - ref.X).norm(), 1e-10 * ref.X.norm()) << "n = " << n;
       EXPECT_LE(w.residual, 1e-12);

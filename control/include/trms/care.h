@@ -44,10 +44,13 @@
 // which converges quadratically when A - B K_0 is stable and X0 is close, so
 // 1-3 steps suffice when the matrices change little. It stops when the relative
 // change ||X_{k+1} - X_k||_F / ||X_{k+1}||_F or the relative residual is at or
-// below options.newton_tolerance. It falls back to the robust path
-// (fell_back = true) when X0 is not finite, when a
-// Lyapunov solve fails, when the iteration does not converge within
-// options.max_newton_iterations, or when the result is not stabilising.
+// below options.newton_tolerance (so its X agrees with the robust path's to
+// about the conditioning of the problem times that tolerance, not to the last
+// digit). It falls back to the robust path (fell_back = true) when X0 is not
+// finite, when a Lyapunov solve fails, when the iteration does not converge
+// within options.max_newton_iterations, or when the result is not
+// stabilising. Lyapunov solves: Bartels-Stewart (LAPACK DGEES + DTRSYL) for
+// dynamic sizes, a linear system in the n(n+1)/2 unknowns of X for fixed ones.
 //
 // Relative residual (a backward-error measure, the one reported everywhere):
 //   residual = ||A'X + XA - XBR^-1B'X + Q||_F / (||Q||_F + 2||A'X||_F + ||XBR^-1B'X||_F)

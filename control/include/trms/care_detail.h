@@ -38,6 +38,7 @@ struct Workspace {
                 "FixedCareSolver: the Kronecker Lyapunov solve is sized for N <= 12");
   static_assert(M == kDyn || M >= 1, "FixedCareSolver: M >= 1");
   static_assert((N == kDyn) == (M == kDyn), "either both sizes are fixed or both dynamic");
+  static constexpr int kN = N;
   static constexpr int kN2 = Scaled(2, N);  // Hamiltonian size 2n
   static constexpr int kP = Sum(kN2, M);    // extended pencil size 2n + m
   static constexpr int kS = Triangle(N);    // symmetric unknowns n(n+1)/2
@@ -95,9 +96,8 @@ struct Workspace {
   MatN U1t, U2t, Usym;
 
   // Newton path, fixed N: the Lyapunov operator on symmetric matrices.
-  MatS L;
-  VecS rhs;
-  Eigen::PartialPivLU<MatS> l_lu;
+  MatS L;    // overwritten by its LU factors
+  VecS rhs;  // overwritten by the solution
   // Newton path, dynamic n: Bartels-Stewart (real Schur of Ac, DTRSYL).
   MatN T, U;
   VecN wr, wi;
