@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 
 #include <Eigen/SVD>
@@ -716,8 +717,9 @@ FixedCareSolver<N, M>::FixedCareSolver(const CareOptions& options) : options_(op
 namespace {
 template <class Result, class Ws>
 void Report(const Outcome& o, const Ws& ws, Result* r) {
+  static_assert(sizeof(r->message) == sizeof(o.text), "message buffers differ");
   r->status = o.status;
-  std::snprintf(r->message, sizeof(r->message), "%s", o.text);
+  std::memcpy(r->message, o.text, sizeof(o.text));
   r->residual = ws.residual;
   if (o.ok()) {
     r->X = ws.X;

@@ -731,8 +731,12 @@ TEST(Carex, MeetsSciPyAccuracy) {
   // below; the accuracy comparison runs with SciPy's semantics.
   CareOptions scipy_like;
   scipy_like.q_psd_tolerance = std::numeric_limits<double>::infinity();
-  std::printf("  %-48s %4s %4s %8s %9s %10s %6s  %s\n", "case", "n", "m", "needed", "max|res|",
-              "rel.res", "t[ms]", "status");
+  // SciPy's algorithm alone (no Newton refinement): it must pass SciPy's
+  // own bounds too, or the Schur step is not a faithful reproduction.
+  CareOptions bare = scipy_like;
+  bare.max_refinement_steps = 0;
+  std::printf("  %-48s %4s %4s %8s %9s %9s %10s %6s  %s\n", "case", "n", "m", "needed",
+              "max|res|", "(bare)", "rel.res", "t[ms]", "status");
   for (const auto& c : cases) {
     const std::string name = c["name"].get<std::string>();
     const MatrixXd A = JsonMatrix(c["A"]), B = JsonMatrix(c["B"]);
@@ -746,11 +750,19 @@ TEST(Carex, MeetsSciPyAccuracy) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const double max_res =
         r.status == CareStatus::kSuccess ? MaxAbsResidual(A, B, Q, R, r.X) : NAN;
+    double bare_res = NAN;
+    CareStatus bare_status = CareStatus::kSuccess;
+    if (!known_fail) {  // (the known failures include the slow n = 421 case)
+      const CareResult b = SolveCare(A, B, Q, R, bare);
+      bare_status = b.status;
+      if (b.status == CareStatus::kSuccess) bare_res = MaxAbsResidual(A, B, Q, R, b.X);
+    }
     std::string needed = "-";
     if (!known_fail) needed = "1.5e-" + std::to_string(c["min_decimal"].get<int>());
-    std::printf("  %-48s %4ld %4ld %8s %9.2e %10.2e %6.1f  %s%s%s\n", name.c_str(),
+    std::printf("  %-48s %4ld %4ld %8s %9.2e %9.2e %10.2e %6.1f  %s%s%s\n", name.c_str(),
                 static_cast<long>(A.rows()), static_cast<long>(B.cols()), needed.c_str(),
-                max_res, r.residual, ms, CareStatusName(r.status), known_fail ? " (SciPy: " : "",
+                max_res, bare_res, r.residual, ms, CareStatusName(r.status),
+                known_fail ? " (SciPy: " : "",
                 known_fail ? (c["known_fail_reason"].get<std::string>() + ")").c_str() : "");
     if (q_indefinite) {
       std::printf("    (Q indefinite: smallest eigenvalue %.3g; default options say %s)\n",
@@ -761,6 +773,8 @@ TEST(Carex, MeetsSciPyAccuracy) {
       ASSERT_EQ(r.status, CareStatus::kSuccess) << name << ": " << r.message;
       const double bound = 1.5 * std::pow(10.0, -c["min_decimal"].get<int>());
       EXPECT_LT(max_res, bound) << name;
+      EXPECT_EQ(bare_status, CareStatus::kSuccess) << name;
+      EXPECT_LT(bare_res, bound) << name << " (Schur step without refinement)";
       EXPECT_LT(r.closed_loop_eigenvalues.real().maxCoeff(), 0.0) << name;
     } else {
       // SciPy marks these xfail ("bad residual accuracy"); no accuracy is
