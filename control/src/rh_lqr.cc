@@ -9,9 +9,21 @@
 
 namespace trms {
 
+namespace {
+// The CARE options of the loop. Newton-Kleinman converges quadratically, so a
+// relative change of X below 1e-9 leaves an error of ~1e-18: the warm path
+// stops there instead of at the library's 1e-12 (one iteration, ~5 us, less
+// on most samples). Q was validated SPD when the config was loaded.
+CareOptions ControlCareOptions() {
+  CareOptions o;
+  o.newton_tolerance = 1e-9;
+  return o;
+}
+}  // namespace
+
 
 RhLqr::RhLqr(const ControllerConfig& config, const Parameters& model)
-    : Controller(config), model_(model) {
+    : Controller(config), model_(model), care_(ControlCareOptions()) {
   std::string why;
   if (!config.IsValid(&why)) throw InputError("controller: " + why);
   const Equilibrium hover = ComputeEquilibrium(model, 0, 0);
@@ -34,6 +46,9 @@ void RhLqr::Reset() {
   u_prev_ = u_startup_;
   s_ = 1.0;
   have_X_ = false;
+  have_X_prev_ = false;
+  have_X_before_ = false;
+  s_of_X_ = s_of_X_prev_ = 0;
   in_ = Internals();
   last_ = StepInfo();
   counts_ = EventCounts();
@@ -53,6 +68,7 @@ void RhLqr::Finish(const StateVector& x, const InputVector& u) {
 
 InputVector RhLqr::Hold(const StateVector& x, uint32_t events) {
   const InputVector u = u_prev_;
+  have_X_prev_ = false;  // no X this sample: no extrapolation across it
   if (!any_regular_) events |= kEventStartup;
   last_.events |= events;
   last_.u_unsaturated = u;
@@ -111,8 +127,20 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
     // Step 5.
     double s = s_;
     Eigen::Matrix2d R = s * R0_;
-    const auto* res = have_X_ ? &care_.SolveWarm(in_.A, in_.B, Q_, R, in_.X)
-                              : &care_.Solve(in_.A, in_.B, Q_, R);
+    // Warm start: the previous sample's X, or, when the last two samples were
+    // solved with this same R, its linear extrapolation 2 X_k-1 - X_k-2 (the
+    // state moves smoothly, so this is O(delta^2) from the solution instead of
+    // O(delta) and Newton-Kleinman needs about one iteration less). Either is
+    // only a starting point: the solver converges to the same stabilising X
+    // or falls back to the Schur method.
+    const bool extrapolate = have_X_ && have_X_prev_ && s == s_of_X_ && s == s_of_X_prev_;
+    X_last_ = in_.X;
+    if (extrapolate) X0_ = 2.0 * in_.X - X_prev_;
+    const auto* res = !have_X_     ? &care_.Solve(in_.A, in_.B, Q_, R)
+                      : extrapolate ? &care_.SolveWarm(in_.A, in_.B, Q_, R, X0_)
+                                    : &care_.SolveWarm(in_.A, in_.B, Q_, R, in_.X);
+    ++last_.care_solves;
+    last_.newton_iterations += res->newton_iterations;
     if (res->fell_back) last_.events |= kEventCareFallback;
     if (res->status != CareStatus::kSuccess) {
       u = Hold(x, kEventCareFailure);
@@ -120,6 +148,7 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
     }
     in_.X = res->X;
     in_.K = res->K;
+    have_X_before_ = have_X_;
     have_X_ = true;
     u = -in_.K * (x - in_.x_s) + in_.u_s;
 
@@ -130,6 +159,8 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
       ++last_.rescales;
       last_.events |= kEventRescale;
       res = &care_.SolveWarm(in_.A, in_.B, Q_, R_up, in_.X);
+      ++last_.care_solves;
+      last_.newton_iterations += res->newton_iterations;
       if (res->fell_back) last_.events |= kEventCareFallback;
       if (res->status != CareStatus::kSuccess) {
         // Keep the last stabilising design (s, R, X, K); the clip below bounds u.
@@ -142,6 +173,10 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
       in_.K = res->K;
       u = -in_.K * (x - in_.x_s) + in_.u_s;
     }
+    X_prev_ = X_last_;
+    have_X_prev_ = have_X_before_;
+    s_of_X_prev_ = s_of_X_;
+    s_of_X_ = s;
     last_.u_unsaturated = u;
     if (Saturate(&u)) last_.events |= kEventSaturated;
     last_.R_scale = s;

@@ -1,10 +1,12 @@
 // Control benchmarks: one adaptive RH-LQR sample (MODEL.md steps 2-6) at
-// tracking states of the fig4 run, and the whole 60 s fig4 closed loop, with
+// tracking states of the fig4 loop, and the whole 60 s fig4 closed loop, with
 // the hover-LQR baseline measured in the same run for comparison.
 //
 //   build/bin/trms_bench --benchmark_filter='BM_ControllerStep|BM_ClosedLoop'
 //       --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "trms/controller.h"
 #include "trms/controller_config.h"
 #include "trms/scenario.h"
+#include "trms/simulator.h"
 
 namespace {
 
@@ -30,68 +33,78 @@ const ControllerConfig& DefaultConfig() {
   return c;
 }
 
-// The measured states and references of fig4 on [20, 30) s: tracking, with
-// the disturbance acting.
-struct Samples {
-  std::vector<double> t;
-  std::vector<StateVector> x;
-  std::vector<OutputVector> w, w_prev;
-};
-const Samples& TrackingSamples() {
-  static const Samples s = [] {
-    auto ctrl = MakeController(DefaultConfig(), NominalParameters());
-    const ClosedLoopResult r = RunClosedLoop(Fig4(), NominalParameters(), *ctrl);
-    Samples out;
-    for (size_t k = 1; k < r.size(); ++k) {
-      if (r.t[k] < 20 || r.t[k] >= 30) continue;
-      out.t.push_back(r.t[k]);
-      out.x.push_back(r.x_measured[k]);
-      out.w.push_back(r.w[k]);
-      out.w_prev.push_back(r.w[k - 1]);
-    }
-    return out;
-  }();
-  return s;
-}
-
 double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
-// One Step() of the controller, cycling through the 1000 tracking samples in
-// order (so the warm start and R see what they see in the loop). Counters:
-// the Step's own steady_clock timing (median, p99 over the run) in us.
+// One Step() (MODEL.md steps 2-6 for rh_lqr) at the tracking states of the
+// fig4 closed loop after its 10 s transient: the plant really runs (so the
+// controller's memory x^, u^, R, warm-start X is that of the loop), but only
+// the Step() call is timed (manual time); the loop restarts from x0 at 60 s
+// and runs the transient again untimed. Counters: the Step's own steady_clock
+// timing (median, p99) in us, CARE solutions and Newton iterations per step.
 void StepBenchmark(benchmark::State& state, ControllerType type) {
-  const Samples& s = TrackingSamples();
   ControllerConfig cfg = DefaultConfig();
   cfg.type = type;
-  auto ctrl = MakeController(cfg, NominalParameters());
-  // Walk up to the first sample so the controller's memory is that of the loop.
-  for (size_t k = 0; k < 50; ++k) ctrl->Step(s.t[k], s.x[k], s.w[k], s.w_prev[k]);
-  size_t k = 50;
+  const Parameters p = NominalParameters();
+  const Scenario& s = Fig4();
+  auto ctrl = MakeController(cfg, p);
+  Simulator sim(p, ClosedLoopOptions::DefaultSimulatorOptions());
+  const DisturbanceFn disturbance = [&s](double t) { return s.Disturbance(t); };
+  const double delta = cfg.delta;
+  const long first = std::lround(s.transient / delta), last = std::lround(s.duration / delta);
+  long k = 0;
+  OutputVector w_prev;
+  auto sample = [&]() {
+    const double t = static_cast<double>(k) * delta;
+    const OutputVector w = s.Reference(t);
+    const auto start = std::chrono::steady_clock::now();
+    const InputVector u = ctrl->Step(t, sim.state(), w, w_prev);
+    const auto stop = std::chrono::steady_clock::now();
+    if (!sim.Advance(static_cast<double>(k + 1) * delta, u, disturbance).ok()) {
+      state.SkipWithError("the plant failed");
+    }
+    w_prev = w;
+    ++k;
+    return std::chrono::duration<double>(stop - start).count();
+  };
+  auto restart = [&]() {
+    ctrl->Reset();
+    sim.Reset(0.0, s.InitialState(p));
+    w_prev = s.Reference(0.0);
+    k = 0;
+    while (k < first) sample();
+  };
+  restart();
   std::vector<double> own;
   own.reserve(1 << 20);
+  long solves = 0, iterations = 0, steps = 0;
   for (auto _ : state) {
-    InputVector u = ctrl->Step(s.t[k], s.x[k], s.w[k], s.w_prev[k]);
-    benchmark::DoNotOptimize(u);
-    if (own.size() < own.capacity()) own.push_back(ctrl->last_step().elapsed_s);
-    if (++k == s.t.size()) k = 0;
+    state.SetIterationTime(sample());
+    const StepInfo& info = ctrl->last_step();
+    if (own.size() < own.capacity()) own.push_back(info.elapsed_s);
+    solves += info.care_solves;
+    iterations += info.newton_iterations;
+    ++steps;
+    if (k == last) restart();
   }
   state.counters["own_median_us"] = 1e6 * Percentile(own, 0.5);
   state.counters["own_p99_us"] = 1e6 * Percentile(own, 0.99);
-  state.counters["rescales_per_step"] =
-      static_cast<double>(ctrl->counts().rescales) / static_cast<double>(ctrl->counts().samples);
+  state.counters["care_solves_per_step"] = static_cast<double>(solves) / static_cast<double>(steps);
+  state.counters["newton_iterations_per_step"] =
+      static_cast<double>(iterations) / static_cast<double>(steps);
 }
 
 void BM_ControllerStep(benchmark::State& state) { StepBenchmark(state, ControllerType::kRhLqr); }
-BENCHMARK(BM_ControllerStep);
+BENCHMARK(BM_ControllerStep)->UseManualTime();
 
 // Baseline: the fixed-gain hover LQR (a 2x6 product and feed-forward).
 void BM_ControllerStepLqrHover(benchmark::State& state) {
   StepBenchmark(state, ControllerType::kLqrHover);
 }
-BENCHMARK(BM_ControllerStepLqrHover);
+BENCHMARK(BM_ControllerStepLqrHover)->UseManualTime();
 
 // The whole 60 s fig4 scenario from x0 = 0 (6001 samples). Counters: the
 // share of the controller (sum of Step times) and CVODE steps per sample.

@@ -103,8 +103,8 @@ TEST_P(ClosedLoopPaperScenario, FromRotorsStoppedWithinUNoNanEndsTracking) {
 // are measured x 1.25:
 //                   after transient        last 10 s
 //                   alpha_v   alpha_h      alpha_v   alpha_h
-//   fig4 rh_lqr     0.011615  0.024407     0.013468  0.015004
-//   fig5 rh_lqr     0.012530  0.023250     0.013452  0.015256
+//   fig4 rh_lqr     0.011612  0.024403     0.013468  0.015004
+//   fig5 rh_lqr     0.012535  0.023240     0.013452  0.015256
 //   fig4 lqr_hover  0.024384  0.036041     0.016472  0.021541
 //   fig5 lqr_hover  0.024333  0.037069     0.016327  0.018130
 // The margin is not loose: near rotor-speed zero crossings the loop amplifies
@@ -115,9 +115,9 @@ constexpr double kMargin = 1.25;
 INSTANTIATE_TEST_SUITE_P(
     Fig4AndFig5, ClosedLoopPaperScenario,
     ::testing::Values(
-        Case{"fig4", ControllerType::kRhLqr, 0.011615 * kMargin, 0.024407 * kMargin,
+        Case{"fig4", ControllerType::kRhLqr, 0.011612 * kMargin, 0.024403 * kMargin,
              0.013468 * kMargin, 0.015004 * kMargin},
-        Case{"fig5", ControllerType::kRhLqr, 0.012530 * kMargin, 0.023250 * kMargin,
+        Case{"fig5", ControllerType::kRhLqr, 0.012535 * kMargin, 0.023240 * kMargin,
              0.013452 * kMargin, 0.015256 * kMargin},
         Case{"fig4", ControllerType::kLqrHover, 0.024384 * kMargin, 0.036041 * kMargin,
              0.016472 * kMargin, 0.021541 * kMargin},

@@ -124,7 +124,7 @@ TEST(RhLqr, StepsTwoToFourEqualADirectEvaluationOfTheFormulas) {
   // Step 5: X solves the CARE with R = s R0, and u = -R^-1 B' X (x - x_s) + u_s.
   const double s = c.last_step().R_scale;
   const Eigen::Matrix2d R = s * cfg.R;
-  EXPECT_LE(CareResidual(in.A, in.B, cfg.Q, R, in.X), 1e-10);
+  EXPECT_LE(CareResidual(in.A, in.B, cfg.Q, R, in.X), 1e-9);  // the warm path's tolerance
   const Eigen::Matrix<double, 2, 6> K = R.inverse() * in.B.transpose() * in.X;
   EXPECT_LE((in.K - K).cwiseAbs().maxCoeff(), 1e-8 * K.cwiseAbs().maxCoeff());
   InputVector u = -K * (x2 - in.x_s) + in.u_s;

@@ -39,6 +39,8 @@ std::string FormatEvents(uint32_t events, int rescales);
 struct StepInfo {
   uint32_t events = 0;
   int rescales = 0;            // step-6 repetitions this sample
+  int care_solves = 0;         // CARE solutions computed this sample (step 5 and its repetitions)
+  int newton_iterations = 0;   // Newton-Kleinman iterations of those solutions, summed
   double elapsed_s = 0;        // wall time of Step() [s] (steady_clock)
   Eigen::Vector2d R_diag = Eigen::Vector2d::Zero();  // diagonal of R used for u (after step 6)
   double R_scale = 1;          // s in R = s R0 used for u

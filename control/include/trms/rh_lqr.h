@@ -13,7 +13,8 @@
 //  4. (x_s, u_s) = F^-1 (-d - c^ ; r - v^)
 //  5. X = stabilising solution of A'X + XA - X B R^-1 B' X + Q = 0 (MODEL.md's
 //     L; FixedCareSolver<6,2>, warm-started from the previous sample's X, cold
-//     at the first sample and after Reset);  u = -R^-1 B' X (x - x_s) + u_s
+//     at the first sample and after Reset; the warm Newton-Kleinman path stops
+//     at a relative change or residual of 1e-9);  u = -R^-1 B' X (x - x_s) + u_s
 //  6. while u is outside U = [u_min, u_max] (component-wise, closed box):
 //     R := gamma R and repeat 5, at most max_rescale times and never past
 //     s = R_max (R = s R0, controller_config.h); then, if u is still outside U,
@@ -124,7 +125,13 @@ class RhLqr : public Controller {
   bool any_regular_ = false;  // a regular sample has produced an input
   InputVector u_prev_ = InputVector::Zero();  // the input applied on the last interval
   double s_ = 1;              // R = s R0
-  bool have_X_ = false;       // warm start available
+  bool have_X_ = false;       // warm start available (in_.X)
+  bool have_X_before_ = false;
+  bool have_X_prev_ = false;  // X_prev_ is the X of the sample before in_.X's
+  double s_of_X_ = 0, s_of_X_prev_ = 0;  // the R scale in_.X, X_prev_ were solved with
+  StateMatrix X_prev_ = StateMatrix::Zero();
+  StateMatrix X_last_ = StateMatrix::Zero();
+  StateMatrix X0_ = StateMatrix::Zero();
 
   // Workspace.
   Internals in_;
