@@ -12,9 +12,12 @@
 //     the previous input is held.
 //  4. (x_s, u_s) = F^-1 (-d - c^ ; r - v^)
 //  5. X = stabilising solution of A'X + XA - X B R^-1 B' X + Q = 0 (MODEL.md's
-//     L; FixedCareSolver<6,2>, warm-started from the previous sample's X, cold
-//     at the first sample and after Reset; the warm Newton-Kleinman path stops
-//     at a relative change or residual of 1e-9);  u = -R^-1 B' X (x - x_s) + u_s
+//     L; FixedCareSolver<6,2>, cold (Schur) at the first sample and after
+//     Reset, else Newton-Kleinman warm-started from the previous sample's X, or
+//     from 2 X_{k-1} - X_{k-2} when the last two samples used the same R (one
+//     Newton iteration less on most samples; the solution is the same unique
+//     stabilising X), stopping at a relative change or residual of 1e-9);
+//     u = -R^-1 B' X (x - x_s) + u_s
 //  6. while u is outside U = [u_min, u_max] (component-wise, closed box):
 //     R := gamma R and repeat 5, at most max_rescale times and never past
 //     s = R_max (R = s R0, controller_config.h); then, if u is still outside U,
@@ -53,7 +56,14 @@
 //
 // Step() allocates nothing: fixed-size Eigen types, the model's Jet
 // linearisation on the stack, the fixed-size CARE solver and factorisations
-// as members (checked by a test that counts operator new calls).
+// as members (rh_lqr_test.cc counts every heap allocation, malloc and
+// operator new, over 2 x 20 s of the fig4 loop: tests/control/heap_counter.h).
+//
+// Known behaviour (measured on fig4/fig5, see the branch report): the loop is
+// weakest where a rotor speed crosses zero (the tail rotor when the yaw
+// reverses, the main rotor near alpha_v = -0.19 rad where gravity needs no
+// thrust): the thrust derivative 2 k |omega| vanishes, u_s leaves U, step 6
+// raises R to R_max and u saturates for a few hundred ms.
 #pragma once
 
 #include <Eigen/Core>
