@@ -3,7 +3,8 @@
 //
 //   name:       fig4                    # identifier (letters, digits, '_', '-', '.')
 //   duration:   60                      # [s], > 0
-//   x0:         [0, 0, 0, 0, 0, 0]      # initial plant state (6 numbers, MODEL.md's order), or
+//   x0:         [0, 0, 0, 0, 0, 0]      # initial plant state (6 numbers, MODEL.md's order,
+//                                       # |alpha_v| < pi/2), or
 //                                       # `hover` (the plant's ComputeEquilibrium(p, 0, 0)) or
 //                                       # `rest` (RestState(p): rotors off, pitch on gravity)
 //   reference:  {alpha_v: SIGNAL, alpha_h: SIGNAL}   # w(t) [rad]          (signal.h)
