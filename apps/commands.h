@@ -40,5 +40,8 @@ void RegisterAllCommands(CLI::App& app, CommandRegistry& registry);
 void RegisterSimulate(CLI::App& app, CommandRegistry& registry);
 void RegisterIdentify(CLI::App& app, CommandRegistry& registry);
 void RegisterCare(CLI::App& app, CommandRegistry& registry);
+void RegisterValidate(CLI::App& app, CommandRegistry& registry);
+void RegisterTune(CLI::App& app, CommandRegistry& registry);
+void RegisterPipeline(CLI::App& app, CommandRegistry& registry);
 
 }  // namespace trms::app
