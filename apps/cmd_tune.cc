@@ -7,6 +7,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
+#include "trms/io.h"
 #include "trms/tune_mpi.h"
 #include "trms/tuning.h"
 
