@@ -20,7 +20,7 @@ struct TuneArgs {
   std::string q_min, q_max, r_min, r_max, mu_range, gamma_range;
   std::vector<std::string> scenarios;
   int64_t budget = 1500;
-  double time_limit = 0, effort_weight = 0, sigma0 = 0.2;
+  double time_limit = 0, effort_weight = 0, sigma0 = 0.1;
   int threads = 0, robust = 0, population = 0, restarts = 0;
   uint64_t seed = 1;
   bool mpi = false, quiet = false;

@@ -5,6 +5,11 @@ get_filename_component(TRMS_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 
 if(TRMS_BUILD_TESTS)
   include(GoogleTest)
+  # The MPI launcher for the distributed-tuning test (empty: built without MPI).
+  set(TRMS_MPIEXEC "")
+  if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+    set(TRMS_MPIEXEC "${MPIEXEC_EXECUTABLE}")
+  endif()
   foreach(unit identify control cli)
     file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${unit}/*_test.cc)
     if(_srcs)
@@ -13,7 +18,7 @@ if(TRMS_BUILD_TESTS)
         GTest::gtest GTest::gtest_main ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json trms_warnings)
       target_compile_definitions(trms_${unit}_tests PRIVATE
         TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}" TRMS_SHARED_DIR="${TRMS_SHARED_DIR}"
-        TRMS_BINARY="$<TARGET_FILE:trms>")
+        TRMS_BINARY="$<TARGET_FILE:trms>" TRMS_MPIEXEC="${TRMS_MPIEXEC}")
       add_dependencies(trms_${unit}_tests trms)
       gtest_discover_tests(trms_${unit}_tests DISCOVERY_TIMEOUT 60
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR} PROPERTIES TIMEOUT 300)

@@ -66,7 +66,11 @@ struct TuningOptions {
   int threads = 0;                // 0: all cores
   uint64_t seed = 1;
   int population = 0;             // CMA-ES lambda; 0: 4 + 3 ln n = 10
-  double sigma0 = 0.2;            // in the normalised box
+  // In the normalised box: 0.1 is 0.6 decades of Q and R. Hansen's usual
+  // 0.2-0.3 of the range started most first-generation candidates far off
+  // the (already reasonable) start: 40 evaluations on fig4+fig5 found nothing
+  // better with 0.2, while 0.1 gained 36 % in 300 (both measured).
+  double sigma0 = 0.1;
   int stagnation_generations = 30;
   int restarts = 0;
   int robust = 0;                 // K plants; 0: the nominal plant only
