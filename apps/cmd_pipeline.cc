@@ -34,7 +34,7 @@ struct PipelineArgs {
               controller = "data/controllers/default.yaml", scenarios = "data/scenarios", out;
   std::string train_glob = "train_*.csv", validate_glob = "validate_*.csv";
   std::string tune_on = "fig4,fig5";
-  int64_t budget = 150;
+  int64_t budget = 400;  // ~45 s on 2 cores for fig4+fig5 (0.1 s per candidate)
   int monte_carlo = 20, threads = 0;
   uint64_t seed = 1;
   bool no_plots = false;
@@ -100,10 +100,6 @@ std::string Num(const nlohmann::json& j, int prec = 4) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.*g", prec, j.get<double>());
   return buf;
-}
-
-std::string Rel(const std::string& path, const std::string& base) {
-  return fs::relative(path, base).string();
 }
 
 int RunPipeline(const PipelineArgs& a) {

@@ -81,6 +81,7 @@ int RunTune(const TuneArgs& a) {
       throw InputError("--robust-stat: '" + a.robust_stat + "' (expected mean or worst)");
     }
     if (!a.report_from.empty()) o.distribution = LoadPlantDistribution(a.report_from);
+    LoadTuningBounds(a.controller, &o.bounds);  // the file's section; flags override it
     ParseBounds("--q-min", a.q_min, kNx, o.bounds.log10_q_lower);
     ParseBounds("--q-max", a.q_max, kNx, o.bounds.log10_q_upper);
     ParseBounds("--r-min", a.r_min, kNu, o.bounds.log10_r_lower);

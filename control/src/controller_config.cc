@@ -189,7 +189,11 @@ ControllerConfig DefaultControllerConfig() {
 ControllerConfig LoadControllerConfig(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   if (!root.IsMap()) throw InputError(path + ": expected a map of controller settings");
-  YamlRejectUnknownKeys(path, root, kKeys, "controller");
+  // `tuning` (optional) holds trms tune's search bounds (tuning.h,
+  // LoadTuningBounds); the controller itself does not use it.
+  std::vector<std::string> allowed = kKeys;
+  allowed.push_back("tuning");
+  YamlRejectUnknownKeys(path, root, allowed, "controller");
   std::set<std::string> seen;
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();

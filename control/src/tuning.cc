@@ -12,6 +12,7 @@
 #include "trms/io.h"
 #include "trms/metrics.h"
 #include "trms/plot.h"
+#include "trms/yaml_util.h"
 
 namespace trms {
 
@@ -71,6 +72,48 @@ bool TuningBounds::IsValid(std::string* why) const {
                 FormatDouble(gamma_lower) + ", " + FormatDouble(gamma_upper) + "]");
   }
   return true;
+}
+
+void LoadTuningBounds(const std::string& path, TuningBounds* b) {
+  const YAML::Node root = LoadYamlFile(path);
+  if (!root.IsMap() || !root["tuning"]) return;
+  const YAML::Node t = root["tuning"];
+  if (!t.IsMap()) throw InputError(YamlWhere(path, t) + ": tuning: expected a map of bounds");
+  YamlRejectUnknownKeys(path, t, {"Q_lower", "Q_upper", "R_lower", "R_upper", "mu", "gamma"},
+                        "tuning");
+  auto list = [&](const char* key, size_t n) {
+    std::vector<double> v = YamlNumbers(path, t[key], std::string("tuning.") + key);
+    if (v.size() != n) {
+      throw InputError(YamlWhere(path, t[key]) + ": tuning." + key + ": expected " +
+                       std::to_string(n) + " numbers, got " + std::to_string(v.size()));
+    }
+    return v;
+  };
+  auto log_list = [&](const char* key, size_t n, double* out) {
+    if (!t[key]) return;
+    const std::vector<double> v = list(key, n);
+    for (size_t i = 0; i < n; ++i) {
+      if (!(v[i] > 0)) {
+        throw InputError(YamlWhere(path, t[key]) + ": tuning." + key + "[" + std::to_string(i) +
+                         "] = " + FormatDouble(v[i]) + ": must be > 0 (searched in log scale)");
+      }
+      out[i] = std::log10(v[i]);
+    }
+  };
+  log_list("Q_lower", kNx, b->log10_q_lower);
+  log_list("Q_upper", kNx, b->log10_q_upper);
+  log_list("R_lower", kNu, b->log10_r_lower);
+  log_list("R_upper", kNu, b->log10_r_upper);
+  if (t["mu"]) {
+    const std::vector<double> v = list("mu", 2);
+    b->mu_lower = v[0];
+    b->mu_upper = v[1];
+  }
+  if (t["gamma"]) {
+    const std::vector<double> v = list("gamma", 2);
+    b->gamma_lower = v[0];
+    b->gamma_upper = v[1];
+  }
 }
 
 bool TuningOptions::IsValid(std::string* why) const {

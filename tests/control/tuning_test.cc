@@ -3,7 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "../identify/test_util.h"
+#include "../cli/cli_test_util.h"
 #include "trms/errors.h"
 
 namespace trms {
@@ -120,6 +120,42 @@ TEST(Tuning, BadInputRejected) {
   o = TuningOptions();
   o.robust = 3;
   EXPECT_THROW(Tune(NominalParameters(), start, {fig4}, o), InputError);
+}
+
+TEST(Tuning, BoundsFromTheControllerFilesTuningSection) {
+  trms::testing::TempDir dir;
+  const std::string base = trms::testing::Slurp(SourcePath("data/controllers/default.yaml"));
+  const std::string good = dir.Write(
+      "good.yaml", base + "tuning:\n  Q_lower: [1, 1, 0.1, 0.1, 1e-10, 1e-10]\n"
+                          "  Q_upper: [1e3, 1e3, 100, 100, 1e-6, 1e-6]\n  mu: [0.6, 0.99]\n");
+  EXPECT_NO_THROW(LoadControllerConfig(good));  // the controller ignores the section
+  TuningBounds b;
+  LoadTuningBounds(good, &b);
+  EXPECT_DOUBLE_EQ(b.log10_q_lower[0], 0.0);
+  EXPECT_DOUBLE_EQ(b.log10_q_upper[2], 2.0);
+  EXPECT_DOUBLE_EQ(b.mu_lower, 0.6);
+  EXPECT_DOUBLE_EQ(b.mu_upper, 0.99);
+  EXPECT_TRUE(std::isnan(b.log10_r_lower[0]));  // not given: the start's -3 decades later
+  EXPECT_DOUBLE_EQ(b.gamma_upper, 10.0);
+  struct Case {
+    std::string section, expect;
+  };
+  const Case bad[] = {{"tuning:\n  Q_min: [1, 1, 1, 1, 1, 1]\n", "Q_min"},
+                      {"tuning:\n  R_lower: [1, 2, 3]\n", "tuning.R_lower: expected 2 numbers"},
+                      {"tuning:\n  R_upper: [1, -2]\n", "tuning.R_upper[1]"},
+                      {"tuning:\n  gamma: [2, x]\n", "gamma"},
+                      {"tuning: 3\n", "tuning: expected a map"}};
+  for (const Case& c : bad) {
+    const std::string f = dir.Write("bad.yaml", base + c.section);
+    TuningBounds bb;
+    try {
+      LoadTuningBounds(f, &bb);
+      ADD_FAILURE() << c.section;
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr(c.expect)) << c.section;
+      EXPECT_THAT(e.what(), HasSubstr("bad.yaml:")) << c.section;
+    }
+  }
 }
 
 }  // namespace

@@ -14,6 +14,8 @@
 //   u_max:       [0.03, 0.01]
 //   rcond_min:   1e-9            # step 3: F is singular when its reciprocal condition number
 //                                # (1-norm, after equilibration) is below this, 0 <= rcond_min < 1
+//   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
+//     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi]
 //
 // R_min and R_max (MODEL.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s

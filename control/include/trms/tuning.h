@@ -54,6 +54,17 @@ struct TuningBounds {
   bool IsValid(std::string* why) const;
 };
 
+// Reads the optional `tuning` section of a controller file into `bounds`
+// (entries it does not give are left as they are):
+//   tuning:
+//     Q_lower: [6 numbers > 0]   Q_upper: [6 numbers > 0]   # diagonal of Q (searched in log10)
+//     R_lower: [2 numbers > 0]   R_upper: [2 numbers > 0]   # diagonal of R0
+//     mu:      [low, high]       gamma:   [low, high]
+// Throws InputError naming file:line and the key for unknown keys, lists of
+// the wrong length and non-positive Q/R bounds; the ordering of the bounds is
+// checked later by TuningBounds::IsValid. No section: nothing changes.
+void LoadTuningBounds(const std::string& controller_path, TuningBounds* bounds);
+
 enum class TrackingCost { kIse, kIae };
 enum class RobustStatistic { kMean, kWorst };
 

@@ -1,0 +1,21 @@
+# The default adaptive RH-LQR (schema: control/include/trms/controller_config.h).
+# Chosen on fig4/fig5 from x0 = 0 (rotors stopped) with the Table I model, and
+# checked for robustness on plants with thrust coefficients +-15 %, inertias
+# +15 %, gravity/cable/friction changes (no divergence; see the branch report).
+# Q/R ratio: the angles 10x their rates, rotor speeds (nearly) free: a penalty
+# on omega - omega_s slows the loop, since x_s moves omega_s far when the
+# thrust derivative is small. R = s R0 with s in [R_min, R_max] = [1, 10]:
+# R never drops below R0 (the sampled loop at delta = 0.01 s stays stable, max
+# |eig| of the discretised hover loop 0.97), step 6 may soften it tenfold.
+type:        rh_lqr
+delta:       0.01
+Q:           [30, 30, 3, 3, 1e-8, 1e-8]
+R:           [10, 10]
+mu:          0.9
+gamma:       2
+R_min:       1
+R_max:       10
+max_rescale: 10
+u_min:       [-0.03, -0.01]
+u_max:       [0.03, 0.01]
+rcond_min:   1e-9

@@ -1,0 +1,19 @@
+# The paper's Fig. 5: sinus references and pulse disturbances
+# (numbers of ../shared/MODEL.md, section "The paper's simulations").
+# Starts from x0 = 0: level beam, rotors stopped.
+name: fig5
+duration: 60           # [s]
+x0: [0, 0, 0, 0, 0, 0]
+reference:             # w(t) [rad]
+  alpha_v:
+    - {type: sine, amplitude: 0.2, period: 20}
+  alpha_h:
+    - {type: sine, amplitude: 0.5, period: 30}
+disturbance:           # d(t) [N m] on the pitch and yaw equations
+  d_v:
+    - {type: pulse, amplitude: 0.01, start: 15, width: 2}
+    - {type: pulse, amplitude: -0.01, start: 40, width: 2}
+  d_h:
+    - {type: pulse, amplitude: 0.005, start: 25, width: 2}
+    - {type: pulse, amplitude: -0.005, start: 50, width: 2}
+transient: 10          # [s]

@@ -1,0 +1,17 @@
+# Start from rest: the beam hanging on gravity (pitch ~ -0.19 rad on Table I), rotors stopped,
+# then a pitch step up through the level and a yaw step: the controller has to spin the rotors up
+# from zero (singular F at the first samples) and lift the beam over a large angle.
+name: rest_start
+duration: 40           # [s]
+x0: rest
+reference:             # w(t) [rad]
+  alpha_v:
+    - {type: step, amplitude: 0.3, time: 20}
+  alpha_h:
+    - {type: step, amplitude: 0.4, time: 25}
+disturbance:           # d(t) [N m]
+  d_v:
+    - {type: constant, value: 0}
+  d_h:
+    - {type: constant, value: 0}
+transient: 10          # [s]
