@@ -1,5 +1,7 @@
 // trms validate: closed-loop tracking validation with metrics, a side-by-side
 // baseline, plots, a Monte-Carlo over identified uncertainty and a verdict.
+#include <unistd.h>
+
 #include <cstdio>
 #include <memory>
 
@@ -44,11 +46,16 @@ int RunValidate(const ValidateArgs& a) {
   opt.threads = a.threads;
   std::string why;
   if (!opt.IsValid(&why)) throw InputError(why);
+  const bool tty = isatty(fileno(stderr)) != 0;
   const ValidationReport report = RunValidation(
       model, config, scenarios, opt, [&](int done, int total) {
-        if (!a.quiet) {
+        if (a.quiet) return;
+        if (tty) {
           std::fprintf(stderr, "\rtrms validate: %d/%d closed-loop runs", done, total);
           if (done == total) std::fprintf(stderr, "\n");
+        } else if (done == total || (10 * done) / total != (10 * (done - 1)) / total) {
+          // A log file gets a line per 10 %, not one per run.
+          std::fprintf(stderr, "trms validate: %d/%d closed-loop runs\n", done, total);
         }
       });
   ValidationReport named = report;

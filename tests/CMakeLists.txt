@@ -33,3 +33,18 @@ if(TRMS_BUILD_BENCHMARKS)
     benchmark::benchmark_main trms_warnings)
   target_compile_definitions(trms_bench PRIVATE TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}")
 endif()
+
+# find_package(trms) from another project: install this build into a private
+# prefix, then configure, build and run tests/consumer against it.
+if(TRMS_BUILD_TESTS)
+  set(_prefix ${CMAKE_BINARY_DIR}/consumer-test/prefix)
+  set(_build ${CMAKE_BINARY_DIR}/consumer-test/build)
+  add_test(NAME InstalledPackageConsumer
+    COMMAND ${CMAKE_COMMAND}
+      -DBUILD_DIR=${CMAKE_BINARY_DIR} -DPREFIX=${_prefix} -DCONSUMER_BUILD=${_build}
+      -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER}
+      -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+      -DCONTROLLER=${PROJECT_SOURCE_DIR}/data/controllers/default.yaml
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+  set_tests_properties(InstalledPackageConsumer PROPERTIES TIMEOUT 600)
+endif()

@@ -143,6 +143,10 @@ std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
       return "u_max";
     }
   }
+  if (!(c.c_hat_filter >= 0 && c.c_hat_filter <= 1e3)) {
+    *why = "c_hat_filter = " + FormatDouble(c.c_hat_filter) + ": must be in [0, 1000] s";
+    return "c_hat_filter";
+  }
   if (!(c.rcond_min >= 0 && c.rcond_min < 1)) {
     *why = "rcond_min = " + FormatDouble(c.rcond_min) + ": must be in [0, 1)";
     return "rcond_min";
@@ -183,6 +187,7 @@ ControllerConfig DefaultControllerConfig() {
   c.u_min = InputVector(-0.03, -0.01);
   c.u_max = InputVector(0.03, 0.01);
   c.rcond_min = 1e-9;
+  c.c_hat_filter = 0.1;
   return c;
 }
 
@@ -193,6 +198,7 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   // LoadTuningBounds); the controller itself does not use it.
   std::vector<std::string> allowed = kKeys;
   allowed.push_back("tuning");
+  allowed.push_back("c_hat_filter");
   YamlRejectUnknownKeys(path, root, allowed, "controller");
   std::set<std::string> seen;
   for (const auto& kv : root) {
@@ -234,6 +240,7 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   c.u_min = ReadInputVector(path, root["u_min"], "u_min");
   c.u_max = ReadInputVector(path, root["u_max"], "u_max");
   c.rcond_min = YamlNumber(path, root["rcond_min"], "rcond_min");
+  if (root["c_hat_filter"]) c.c_hat_filter = YamlNumber(path, root["c_hat_filter"], "c_hat_filter");
 
   std::string why;
   const std::string bad = FirstInvalid(c, &why);
@@ -267,6 +274,10 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
       << "]   # [N m]\n";
   out << "rcond_min:   " << FormatDouble(c.rcond_min)
       << "   # F singular below this reciprocal condition number (step 3)\n";
+  if (c.c_hat_filter > 0) {
+    out << "c_hat_filter: " << FormatDouble(c.c_hat_filter)
+        << "   # [s] low-pass time constant on c^ (0: MODEL.md's c^)\n";
+  }
   WriteFileAtomically(path, out.str());
 }
 

@@ -49,6 +49,8 @@ void RhLqr::Reset() {
   have_X_prev_ = false;
   have_X_before_ = false;
   s_of_X_ = s_of_X_prev_ = 0;
+  c_filtered_.setZero();
+  have_c_ = false;
   in_ = Internals();
   last_ = StepInfo();
   counts_ = EventCounts();
@@ -98,6 +100,14 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
       in_.c_hat.setZero();
     } else {
       in_.c_hat = (x - x_hat_) / config_.delta - lin.f;
+      if (config_.c_hat_filter > 0) {
+        // Extension (controller_config.h): exponential smoothing, the
+        // discrete first-order low-pass with time constant c_hat_filter.
+        const double a = config_.delta / (config_.c_hat_filter + config_.delta);
+        c_filtered_ = have_c_ ? StateVector(c_filtered_ + a * (in_.c_hat - c_filtered_)) : in_.c_hat;
+        have_c_ = true;
+        in_.c_hat = c_filtered_;
+      }
     }
     in_.v_hat = y_hat_ - Output(x_hat_);
     in_.r = first_ ? w_now : OutputVector(w_now + (w_prev - y_hat_));

@@ -234,12 +234,23 @@ StateVector Scenario::InitialState(const Parameters& p) const {
   return x0;
 }
 
+Parameters Scenario::PlantFrom(const Parameters& base) const {
+  if (plant_scale.empty()) return base;
+  Parameters p = base;
+  for (const auto& [index, factor] : plant_scale) p[index] *= factor;
+  const std::vector<std::string> problems = ValidateParameters(p);
+  if (!problems.empty()) {
+    throw InputError(plant_scale_where + ": plant_scale gives an invalid plant: " + problems[0]);
+  }
+  return p;
+}
+
 Scenario LoadScenario(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   if (!root.IsMap()) throw InputError(path + ": expected a map (name, duration, x0, ...)");
   CheckMap(path, root,
            {"name", "duration", "x0", "reference", "disturbance", "transient", "noise", "plant",
-            "thresholds"},
+            "plant_scale", "thresholds"},
            {"name", "duration", "x0", "reference", "disturbance", "transient"}, "scenario");
   Scenario s;
   s.source = path;
@@ -328,6 +339,32 @@ Scenario LoadScenario(const std::string& path) {
     } catch (const InputError& e) {
       throw InputError(YamlWhere(path, plant) + ": plant: " + e.what());
     }
+  }
+
+  if (const YAML::Node scale = root["plant_scale"]) {
+    if (!scale.IsMap() || scale.size() == 0) {
+      throw InputError(YamlWhere(path, scale) +
+                       ": plant_scale: expected a map parameter -> factor (e.g. {kfv: 0.85})");
+    }
+    RejectDuplicateKeys(path, scale, "plant_scale");
+    s.plant_scale_where = YamlWhere(path, scale);
+    for (const auto& kv : scale) {
+      const std::string name = kv.first.as<std::string>();
+      const int index = ParameterIndexOf(name);
+      if (index < 0) {
+        throw InputError(YamlWhere(path, kv.first) + ": plant_scale: unknown parameter '" + name +
+                         "' (the keys of data/params/table1.yaml)");
+      }
+      const double factor = YamlNumber(path, kv.second, "plant_scale." + name);
+      if (!(factor > 0)) {
+        throw InputError(YamlWhere(path, kv.second) + ": plant_scale." + name + " = " +
+                         FormatDouble(factor) + ": must be > 0");
+      }
+      s.plant_scale.emplace_back(index, factor);
+    }
+    // The factors must give a valid plant at least for the file's own plant
+    // (or Table I): a bad scale is reported here, not in the middle of a run.
+    s.PlantFrom(s.plant ? *s.plant : NominalParameters());
   }
 
   if (const YAML::Node th = root["thresholds"]) {

@@ -216,18 +216,20 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   std::vector<std::string> plant_sources(scenarios.size());
   std::vector<Parameters> nominal;
   for (size_t s = 0; s < scenarios.size(); ++s) {
-    nominal.push_back(NominalPlant(model, scenarios[s], options, &plant_sources[s]));
+    nominal.push_back(
+        scenarios[s].PlantFrom(NominalPlant(model, scenarios[s], options, &plant_sources[s])));
+    if (!scenarios[s].plant_scale.empty()) plant_sources[s] += " x plant_scale";
   }
   std::mutex progress_mutex;
   int done = 0;
   ParallelFor(jobs.size(), options.threads, [&](size_t j) {
     const Job& job = jobs[j];
     const Scenario& sc = scenarios[job.scenario];
-    const Parameters plant = job.plant < 0
-                                 ? nominal[job.scenario]
-                                 : DrawPlant(*options.distribution, options.seed,
-                                             static_cast<uint64_t>(job.plant))
-                                       .params;
+    const Parameters plant =
+        job.plant < 0 ? nominal[job.scenario]
+                      : sc.PlantFrom(DrawPlant(*options.distribution, options.seed,
+                                               static_cast<uint64_t>(job.plant))
+                                         .params);
     const ControllerConfig& cfg = job.controller == 0 ? config : baseline;
     std::unique_ptr<Controller> ctrl = MakeController(cfg, model);
     ClosedLoopResult r = RunClosedLoop(sc, plant, *ctrl, options.closed_loop);

@@ -258,7 +258,7 @@ double EvaluateTuningObjective(const Parameters& model, const ControllerConfig& 
     bool failed = false;
     double worst_failure = 0;
     for (const Scenario& sc : scenarios) {
-      const Parameters& p = plant ? *plant : (sc.plant ? *sc.plant : model);
+      const Parameters p = sc.PlantFrom(plant ? *plant : (sc.plant ? *sc.plant : model));
       ScenarioCost c = RunScenarioCost(model, config, sc, p, options);
       if (!c.ok) {
         failed = true;

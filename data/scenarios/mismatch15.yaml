@@ -1,5 +1,8 @@
-# fig4 on a plant 15 % away from the controller's model (../params/mismatch15.yaml): the
-# controller keeps linearising Table I while the plant has other constants.
+# fig4 on a plant 15 % away from the controller's model: every identified constant moved by 15 %
+# in the direction that makes the loop harder for a controller designed on the model (inertias
+# and the cos gravity moment b1 +15 %, the restoring sin moment b2 -15 %, thrust coefficients
+# -15 % (less control authority), drags and frictions +15 % (Bh -15 %: less yaw damping), cable
+# spring and gyroscopic coefficient +15 %). The controller keeps linearising its model.
 # Starts from x0 = 0: level beam, rotors stopped.
 name: mismatch15
 duration: 60           # [s]
@@ -15,4 +18,10 @@ disturbance:           # d(t) [N m] on the pitch and yaw equations
   d_h:
     - {type: sine, amplitude: 0.002, period: 11, phase: 1}
 transient: 10          # [s]
-plant: ../params/mismatch15.yaml
+plant_scale: {a1: 1.15, a2: 1.15, a3: 1.15, a4: 1.15, a5: 1.15, a6: 1.15, a7: 1.15, b1: 1.15,
+              b2: 0.85, kfv: 0.85, kfh: 0.85, ktv: 1.15, ktm: 1.15, kth: 1.15, ktt: 1.15,
+              Bv: 1.15, Bh: 0.85, Fv: 1.15, Fh: 1.15, Bmr: 1.15, Btr: 1.15, Cc: 1.15, kg: 1.15}
+thresholds:           # trms validate's verdict: requirements with margin over the default controller's
+                      # measured figures (docs/validate.md), so a regression fails
+  rmse_after_transient: {alpha_v: 0.025, alpha_h: 0.045}      # [rad]
+  max_abs_error_after_transient: {alpha_v: 0.09, alpha_h: 0.17}   # [rad]

@@ -16,3 +16,7 @@ disturbance:           # d(t) [N m] on the pitch and yaw equations
     - {type: sine, amplitude: 0.002, period: 11, phase: 1}
 transient: 10          # [s]
 noise: {sigma: 0.001, seed: 7}
+thresholds:           # trms validate's verdict: requirements with margin over the default controller's
+                      # measured figures (docs/validate.md), so a regression fails
+  rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.08}      # [rad]
+  max_abs_error_after_transient: {alpha_v: 0.18, alpha_h: 0.2}   # [rad]

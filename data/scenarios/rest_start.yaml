@@ -15,3 +15,6 @@ disturbance:           # d(t) [N m]
   d_h:
     - {type: constant, value: 0}
 transient: 10          # [s]
+thresholds:           # trms validate's verdict: requirements with margin over the default controller's
+                      # measured figures (docs/validate.md), so a regression fails
+  rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.12}      # [rad]

@@ -18,9 +18,12 @@ using testing::TempDir;
 
 Scenario Load(const std::string& name) { return LoadScenario(SourcePath("data/scenarios/" + name + ".yaml")); }
 
+// The shipped default with MODEL.md's unfiltered c^ (the paper's algorithm
+// exactly; the regression values below were measured so).
 ControllerConfig Config(ControllerType type) {
   ControllerConfig c = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
   c.type = type;
+  c.c_hat_filter = 0;
   return c;
 }
 
@@ -123,6 +126,32 @@ INSTANTIATE_TEST_SUITE_P(
              0.016472 * kMargin, 0.021541 * kMargin},
         Case{"fig5", ControllerType::kLqrHover, 0.024333 * kMargin, 0.037069 * kMargin,
              0.016327 * kMargin, 0.018130 * kMargin}));
+
+// Measurement noise (data/scenarios/noise.yaml: fig4 with 1 mrad on the
+// angles): MODEL.md's c^ divides it by delta; the c_hat_filter extension
+// (0.1 s, the shipped default) restores the noise-free tracking. Measured
+// RMSE after the transient [rad]: unfiltered 0.03852 / 0.05428, filtered
+// 0.01240 / 0.02269 (alpha_v / alpha_h); bounds: measured x 1.25.
+TEST(ClosedLoop, FilteredCHatTracksUnderMeasurementNoise) {
+  const Scenario s = Load("noise");
+  ControllerConfig raw = Config(ControllerType::kRhLqr);
+  ControllerConfig filtered = raw;
+  filtered.c_hat_filter = 0.1;
+  auto a = MakeController(raw, NominalParameters());
+  auto b = MakeController(filtered, NominalParameters());
+  const ClosedLoopResult ra = RunClosedLoop(s, NominalParameters(), *a);
+  const ClosedLoopResult rb = RunClosedLoop(s, NominalParameters(), *b);
+  CheckRun(ra, raw, s.duration);
+  CheckRun(rb, filtered, s.duration);
+  const double av = RmseAfter(ra, 0, s.transient), ah = RmseAfter(ra, 1, s.transient);
+  const double bv = RmseAfter(rb, 0, s.transient), bh = RmseAfter(rb, 1, s.transient);
+  std::printf("  noise: rmse after transient unfiltered %.5g / %.5g, filtered %.5g / %.5g rad\n",
+              av, ah, bv, bh);
+  EXPECT_LE(bv, 0.01240 * kMargin);
+  EXPECT_LE(bh, 0.02269 * kMargin);
+  EXPECT_LT(2 * bv, av);  // the filter is what makes the difference
+  EXPECT_LT(1.5 * bh, ah);
+}
 
 TEST(ClosedLoop, DefaultToleranceAgreesWithTightIntegration) {
   const Scenario s = Load("fig5");

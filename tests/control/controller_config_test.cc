@@ -90,6 +90,23 @@ TEST(ControllerConfig, ShippedDefaultLoadsAndEqualsDefaultControllerConfig) {
   EXPECT_EQ(c.u_min, d.u_min);
   EXPECT_EQ(c.u_max, d.u_max);
   EXPECT_EQ(c.rcond_min, d.rcond_min);
+  EXPECT_EQ(c.c_hat_filter, d.c_hat_filter);
+}
+
+TEST(ControllerConfig, CHatFilterIsOptionalCheckedAndSaved) {
+  TempDir dir;
+  const std::string base = ValidText("", "");
+  EXPECT_EQ(LoadControllerConfig(dir.Write("a.yaml", base)).c_hat_filter, 0.0);
+  EXPECT_EQ(LoadControllerConfig(dir.Write("b.yaml", base + "c_hat_filter: 0.25\n")).c_hat_filter,
+            0.25);
+  const std::string msg = InputErrorOf(
+      [&] { LoadControllerConfig(dir.Write("c.yaml", base + "c_hat_filter: -1\n")); });
+  EXPECT_NE(msg.find("c.yaml:"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("c_hat_filter = -1"), std::string::npos) << msg;
+  ControllerConfig c = DefaultControllerConfig();
+  c.c_hat_filter = 0.3;
+  SaveControllerConfig(dir.File("s.yaml"), c);
+  EXPECT_EQ(LoadControllerConfig(dir.File("s.yaml")).c_hat_filter, 0.3);
 }
 
 TEST(ControllerConfig, SaveRoundTripsExactly) {

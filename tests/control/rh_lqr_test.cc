@@ -18,7 +18,13 @@ namespace {
 
 using testing::MakeScenario;
 
-ControllerConfig Default() { return DefaultControllerConfig(); }
+// The shipped default with MODEL.md's unfiltered c^ (c_hat_filter = 0), so
+// steps 2-4 can be checked against the formulas as written.
+ControllerConfig Default() {
+  ControllerConfig c = DefaultControllerConfig();
+  c.c_hat_filter = 0;
+  return c;
+}
 
 // A, B by central differences of the double model: independent of the Jet
 // linearisation the controller uses.

@@ -14,6 +14,10 @@
 //   u_max:       [0.03, 0.01]
 //   rcond_min:   1e-9            # step 3: F is singular when its reciprocal condition number
 //                                # (1-norm, after equilibration) is below this, 0 <= rcond_min < 1
+//   c_hat_filter: 0.1            # optional, [s], default 0: time constant of a first-order
+//                                # low-pass on step 2's c^ (an extension: 0 is MODEL.md's
+//                                # algorithm exactly). c^ = (x - x^)/delta - f divides the
+//                                # measurement noise by delta; see rh_lqr.h
 //   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
 //     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi]
 //
@@ -56,6 +60,7 @@ struct ControllerConfig {
   InputVector u_min = InputVector(-0.03, -0.01);  // [N m]
   InputVector u_max = InputVector(0.03, 0.01);    // [N m]
   double rcond_min = 1e-9;
+  double c_hat_filter = 0.0;  // [s]; 0: MODEL.md's unfiltered c^
 
   // Every domain condition of the file format above; `why` names the first
   // field that fails and its value.

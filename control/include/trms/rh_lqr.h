@@ -53,6 +53,15 @@
 //  * r at the first sample: y^ = 0 is not a measurement (step 1), so the
 //    correction [w(t - delta) - y^] is 0 there (as c^ is): r = w(0).
 //  * R_min and R_max bound the scale factor of R (controller_config.h).
+//  * Measurement noise (an extension, off by default). c^ is a one-sample
+//    finite difference, so noise of size sigma on x enters c^, and through
+//    step 4 u_s, as ~sigma/delta: with 1 mrad on the angles at delta = 0.01 s
+//    the measured fig4 RMSE of the adaptive controller grows from 0.012 to
+//    0.039 rad (pitch) and the inputs sit on their bounds most of the time,
+//    worse than the fixed-gain baseline (data/scenarios/noise.yaml). The
+//    optional controller key c_hat_filter = tau > 0 low-passes c^,
+//    c_f := c_f + delta/(tau + delta) (c^ - c_f), a disturbance estimate of
+//    bandwidth ~1/tau; 0 keeps MODEL.md's c^.
 //
 // Step() allocates nothing: fixed-size Eigen types, the model's Jet
 // linearisation on the stack, the fixed-size CARE solver and factorisations
@@ -142,6 +151,8 @@ class RhLqr : public Controller {
   StateMatrix X_prev_ = StateMatrix::Zero();
   StateMatrix X_last_ = StateMatrix::Zero();
   StateMatrix X0_ = StateMatrix::Zero();
+  StateVector c_filtered_ = StateVector::Zero();  // low-passed c^ (config c_hat_filter > 0)
+  bool have_c_ = false;
 
   // Workspace.
   Internals in_;

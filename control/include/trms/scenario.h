@@ -16,6 +16,11 @@
 //                                       # 6 numbers (absolute sigma per state); seed optional (1)
 //   plant:      ../params/table1.yaml   # optional plant parameter file (relative to this file);
 //                                       # absent: the plant is the controller's model
+//   plant_scale: {kfv: 0.85, a1: 1.15}  # optional: factors (> 0) on named parameters of the
+//                                       # plant the run uses (the plant file, else the
+//                                       # controller's model; also trms validate's --plant
+//                                       # and Monte-Carlo draws): a mismatch relative to
+//                                       # whatever model is validated or tuned
 //   thresholds:                         # optional: metric -> channel -> bound (kept for
 //     rmse_after_transient: {alpha_v: 0.05, alpha_h: 0.1}   # `trms validate`)
 //
@@ -62,6 +67,9 @@ struct Scenario {
   MeasurementNoise noise;
   std::string plant_path;           // resolved; empty when the scenario names no plant
   std::optional<Parameters> plant;  // loaded from plant_path
+  // plant_scale: (parameter index, factor) in file order, and where each is.
+  std::vector<std::pair<int, double>> plant_scale;
+  std::string plant_scale_where;
   std::vector<Threshold> thresholds;  // in file order
 
   OutputVector Reference(double t) const;
@@ -69,6 +77,12 @@ struct Scenario {
   // x0 for a plant with parameters p (hover and rest depend on them). Throws
   // InputError when x0 is `hover` and p has no hover equilibrium.
   StateVector InitialState(const Parameters& p) const;
+
+  // The plant of a run: `base` (the plant file's, --plant's, a Monte-Carlo
+  // draw's or the controller's model) times plant_scale. Throws InputError
+  // (naming plant_scale's file:line) when the scaled set fails
+  // ValidateParameters (e.g. a mass matrix no longer positive definite).
+  Parameters PlantFrom(const Parameters& base) const;
 };
 
 // Reads a scenario file; throws trms::InputError (see above).
