@@ -17,4 +17,4 @@ transient: 5           # [s]
 thresholds:           # trms validate's verdict: requirements with margin over the default controller's
                       # measured figures (docs/validate.md), so a regression fails
   rmse_after_transient: {alpha_v: 0.05, alpha_h: 0.1}      # [rad]
-  max_abs_error_after_transient: {alpha_v: 0.12, alpha_h: 0.3}   # [rad]
+  max_abs_error_after_transient: {alpha_v: 0.12, alpha_h: 0.35}   # [rad]

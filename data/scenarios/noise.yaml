@@ -18,5 +18,5 @@ transient: 10          # [s]
 noise: {sigma: 0.001, seed: 7}
 thresholds:           # trms validate's verdict: requirements with margin over the default controller's
                       # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.08}      # [rad]
-  max_abs_error_after_transient: {alpha_v: 0.18, alpha_h: 0.2}   # [rad]
+  rmse_after_transient: {alpha_v: 0.025, alpha_h: 0.045}      # [rad]
+  max_abs_error_after_transient: {alpha_v: 0.07, alpha_h: 0.15}   # [rad]

@@ -1,0 +1,139 @@
+// `trms pipeline` on a tiny data set (one short simulated log, one short
+// scenario), and the bad input every subcommand must reject the same way:
+// missing, unreadable (a folder), empty files.
+#include <filesystem>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_test_util.h"
+
+namespace trms {
+namespace {
+
+using ::testing::HasSubstr;
+using trms::testing::RunTrms;
+using trms::testing::Slurp;
+using trms::testing::SourcePath;
+using trms::testing::TempDir;
+namespace fs = std::filesystem;
+
+const std::string kModel = SourcePath("data/params/table1.yaml");
+const std::string kController = SourcePath("data/controllers/default.yaml");
+
+const char* const kShort =
+    "name: short\nduration: 8\nx0: hover\ntransient: 2\n"
+    "reference:\n  alpha_v: [{type: sine, amplitude: 0.2, period: 8}]\n"
+    "  alpha_h: [{type: sine, amplitude: 0.3, period: 10}]\n"
+    "disturbance:\n  d_v: [{type: constant, value: 0}]\n  d_h: [{type: constant, value: 0}]\n"
+    "thresholds:\n  rmse_after_transient: {alpha_v: 0.2, alpha_h: 0.3}\n";
+
+TEST(PipelineCli, IdentifyTuneValidateAndOneSummary) {
+  TempDir dir;
+  fs::create_directories(dir.File("logs"));
+  fs::create_directories(dir.File("scenarios"));
+  // The model's own 20 s PRBS experiment with noise, as a rig's log.
+  const auto sim = RunTrms("simulate --params " + SourcePath("data/params/true_example.yaml") +
+                               " --excitation prbs --duration 20 --seed 2 --noise 0.001 --no-plot "
+                               "--out " + dir.File("logs/train_prbs.csv"),
+                           dir);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  dir.Write("scenarios/short.yaml", kShort);
+  const auto r = RunTrms("pipeline --logs " + dir.File("logs") + " --params " + kModel +
+                             " --controller " + kController + " --scenarios " +
+                             dir.File("scenarios") + " --tune-on short --budget 10 "
+                             "--monte-carlo 2 --no-plots --out " + dir.File("out"),
+                         dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("identify"));
+  EXPECT_THAT(r.out, HasSubstr("tune"));
+  EXPECT_THAT(r.out, HasSubstr("validate"));
+  EXPECT_THAT(r.out, HasSubstr("summary.md"));
+  for (const char* f : {"identify/fit.yaml", "identify/report.json", "tune/tuned.yaml",
+                        "tune/report.json", "validate/report.json", "validate/report.md",
+                        "summary.md"}) {
+    EXPECT_TRUE(fs::exists(dir.File("out/" + std::string(f)))) << f;
+  }
+  const std::string summary = Slurp(dir.File("out/summary.md"));
+  EXPECT_THAT(summary, HasSubstr("validate/report.md"));
+  EXPECT_THAT(summary, HasSubstr("| short |"));
+  const nlohmann::json v = nlohmann::json::parse(Slurp(dir.File("out/validate/report.json")));
+  EXPECT_EQ(v["scenarios"]["short"]["rh_lqr"]["monte_carlo"]["runs"].get<int>(), 2);
+}
+
+TEST(PipelineCli, BadFoldersAndFlagsExitTwo) {
+  TempDir dir;
+  fs::create_directories(dir.File("empty"));
+  struct Case {
+    std::string args, expect;
+  };
+  const Case cases[] = {
+      {"pipeline --logs " + dir.File("nope") + " --out " + dir.File("o1"), "nope"},
+      {"pipeline --logs " + dir.File("empty") + " --out " + dir.File("o2"), "no training log"},
+      {"pipeline --scenarios " + dir.File("empty") + " --logs " + SourcePath("data/logs") +
+           " --out " + dir.File("o3"),
+       "no scenario file"},
+      {"pipeline --logs " + SourcePath("data/logs") + " --scenarios " +
+           SourcePath("data/scenarios") + " --tune-on fig9 --out " + dir.File("o4"),
+       "fig9"},
+      {"pipeline --budget x --out " + dir.File("o5"), "--budget"},
+      {"pipeline", "--out"},
+  };
+  for (const Case& c : cases) {
+    const auto r = RunTrms(c.args, dir);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out << r.err;
+    EXPECT_THAT(r.err + r.out, HasSubstr(c.expect)) << c.args;
+  }
+  for (int i = 1; i <= 5; ++i) {
+    EXPECT_FALSE(fs::exists(dir.File("o" + std::to_string(i) + "/summary.md"))) << i;
+  }
+}
+
+// Every subcommand that reads a file: a missing file, a folder where a file is
+// expected (unreadable as a file) and an empty file exit 2 naming the path,
+// and write no output.
+TEST(EveryCommand, MissingUnreadableAndEmptyInputsExitTwoNamingThePath) {
+  TempDir dir;
+  const std::string empty = dir.Write("empty.txt", "");
+  fs::create_directories(dir.File("folder.txt"));
+  const std::string sc = dir.Write("short.yaml", kShort);
+  // {command with BAD where the bad path goes, its output file}
+  const std::vector<std::pair<std::string, std::string>> commands = {
+      {"simulate --params BAD --excitation prbs --out OUT", "out.csv"},
+      {"simulate --params " + kModel + " --inputs BAD --out OUT", "out.csv"},
+      {"identify --params BAD --log " + SourcePath("data/logs/train_prbs.csv") + " --out OUT",
+       "fit.yaml"},
+      {"identify --params " + kModel + " --log BAD --out OUT", "fit.yaml"},
+      {"care --in BAD --out OUT", "x.json"},
+      {"validate --model BAD --controller " + kController + " --scenario " + sc + " --out OUT",
+       "val"},
+      {"validate --model " + kModel + " --controller BAD --scenario " + sc + " --out OUT", "val"},
+      {"validate --model " + kModel + " --controller " + kController + " --scenario BAD --out OUT",
+       "val"},
+      {"tune --model BAD --controller " + kController + " --scenario " + sc + " --out OUT",
+       "tuned.yaml"},
+      {"tune --model " + kModel + " --controller BAD --scenario " + sc + " --out OUT",
+       "tuned.yaml"},
+      {"tune --model " + kModel + " --controller " + kController + " --scenario BAD --out OUT",
+       "tuned.yaml"},
+  };
+  const std::string bads[] = {dir.File("missing.txt"), dir.File("folder.txt"), empty};
+  for (const auto& [command, out_name] : commands) {
+    for (const std::string& bad : bads) {
+      std::string args = command;
+      args.replace(args.find("BAD"), 3, bad);
+      const std::string out = dir.File(out_name);
+      args.replace(args.find("OUT"), 3, out);
+      const auto r = RunTrms(args, dir);
+      EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.out << r.err;
+      EXPECT_THAT(r.err, HasSubstr(bad)) << args;
+      EXPECT_THAT(r.err, HasSubstr("trms: error:")) << args;
+      EXPECT_FALSE(fs::exists(out) && fs::is_regular_file(out)) << args;
+      EXPECT_FALSE(fs::exists(out + "/report.json")) << args;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace trms
