@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -33,8 +34,12 @@ struct PipelineArgs {
   std::string logs = "data/logs", params = "data/params/table1.yaml",
               controller = "data/controllers/default.yaml", scenarios = "data/scenarios", out;
   std::string train_glob = "train_*.csv", validate_glob = "validate_*.csv";
-  std::string tune_on = "fig4,fig5";
-  int64_t budget = 400;  // ~45 s on 2 cores for fig4+fig5 (0.1 s per candidate)
+  // Tuned on five of the six shipped scenarios; fast_reference stays unseen,
+  // the check that the tuning generalises. Tuning on fig4+fig5 alone gave a
+  // controller that diverged on the noise, rest-start and faster-reference
+  // scenarios (measured; docs/tune.md).
+  std::string tune_on = "fig4,fig5,noise,rest_start,mismatch15";
+  int64_t budget = 250;  // ~80 s on 2 cores (0.3 s per candidate over 5 scenarios)
   int monte_carlo = 20, threads = 0;
   uint64_t seed = 1;
   bool no_plots = false;
@@ -155,7 +160,7 @@ int RunPipeline(const PipelineArgs& a) {
   }
   // 3. validate on the identified model and over its uncertainty
   cmd = Quote(self) + " validate --model " + Quote(out + "/identify/fit.yaml") + " --controller " +
-        Quote(out + "/tune/tuned.yaml");
+        Quote(out + "/tune/tuned.yaml") + " --baseline " + Quote(a.controller);
   for (const auto& s : scenario_files) cmd += " --scenario " + Quote(s);
   if (a.monte_carlo > 0) {
     cmd += " --monte-carlo " + std::to_string(a.monte_carlo) + " --report-from " +
@@ -223,24 +228,40 @@ int RunPipeline(const PipelineArgs& a) {
          << Num(tur["improvement_percent"], 3) << " %)\n";
   md << "## Validation\n\nVerdict: **" << (var.value("all_passed", false) ? "PASS" : "FAIL")
      << "** — details in [validate/report.md](validate/report.md).\n\n";
-  md << "| scenario | RMSE after transient α_v (adaptive / baseline) | α_h (adaptive / baseline) | "
-        "verdict |\n|---|---|---|---|\n";
+  md << "| scenario | in tuning | RMSE after transient α_v [rad] (adaptive / baseline) | α_h "
+        "(adaptive / baseline) | Monte-Carlo p95 α_v / α_h (adaptive) | verdict |\n"
+        "|---|---|---|---|---|---|\n";
   screen << "  validate  " << Num(nlohmann::json(va.seconds), 3) << " s: "
          << (var.value("all_passed", false) ? "PASS" : "FAIL") << "\n";
+  std::set<std::string> tuned_on;
+  for (const auto& f : tune_files) tuned_on.insert(fs::path(f).stem().string());
   for (const auto& [name, s] : var["scenarios"].items()) {
+    // A failed run has no metrics: show its status instead of a number.
     auto rmse = [&](const char* c, const char* ch) -> std::string {
       if (!s.contains(c)) return "n/a";
+      if (s[c].value("status", std::string()) != "success") return s[c].value("status", std::string("failed"));
       return Num(s[c]["rmse_after_transient"][ch]);
     };
-    md << "| " << name << " | " << rmse("rh_lqr", "alpha_v") << " / " << rmse("lqr_hover", "alpha_v")
-       << " | " << rmse("rh_lqr", "alpha_h") << " / " << rmse("lqr_hover", "alpha_h") << " | "
+    auto p95 = [&](const char* ch) -> std::string {
+      const auto& mc = s["rh_lqr"]["monte_carlo"];
+      if (!mc.is_object() || !mc["metrics"].contains("rmse_after_transient")) return "—";
+      return Num(mc["metrics"]["rmse_after_transient"][ch]["p95"]);
+    };
+    const bool seen = tuned_on.count(name) > 0;
+    md << "| " << name << " | " << (seen ? "yes" : "**no (unseen)**") << " | "
+       << rmse("rh_lqr", "alpha_v") << " / " << rmse("lqr_hover", "alpha_v") << " | "
+       << rmse("rh_lqr", "alpha_h") << " / " << rmse("lqr_hover", "alpha_h") << " | "
+       << p95("alpha_v") << " / " << p95("alpha_h") << " | "
        << (s.value("passed", false) ? "pass" : "**fail**") << " |\n";
-    char line[200];
-    std::snprintf(line, sizeof line, "    %-16s rmse_at alpha_v %-9s (baseline %-9s) alpha_h %-9s (baseline %-9s) %s\n",
-                  name.c_str(), rmse("rh_lqr", "alpha_v").c_str(), rmse("lqr_hover", "alpha_v").c_str(),
-                  rmse("rh_lqr", "alpha_h").c_str(), rmse("lqr_hover", "alpha_h").c_str(),
-                  s.value("passed", false) ? "pass" : "FAIL");
+    char line[240];
+    std::snprintf(line, sizeof line,
+                  "    %-15s %-7s rmse_at alpha_v %-9s (baseline %-9s) alpha_h %-9s (baseline %-9s) %s\n",
+                  name.c_str(), seen ? "tuned" : "unseen", rmse("rh_lqr", "alpha_v").c_str(),
+                  rmse("lqr_hover", "alpha_v").c_str(), rmse("rh_lqr", "alpha_h").c_str(),
+                  rmse("lqr_hover", "alpha_h").c_str(), s.value("passed", false) ? "pass" : "FAIL");
     screen << line;
+  }
+  for (const auto& [name, s] : var["scenarios"].items()) {
     if (!a.no_plots) md << "\n![" << name << "](validate/" << name << "_tracking.png)\n";
   }
   md << "\n";

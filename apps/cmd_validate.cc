@@ -13,7 +13,7 @@ namespace trms::app {
 
 namespace {
 struct ValidateArgs {
-  std::string model, controller, plant, report_from, out;
+  std::string model, controller, plant, report_from, out, baseline;
   std::vector<std::string> scenarios;
   int monte_carlo = 0;
   int threads = 0;
@@ -39,6 +39,10 @@ int RunValidate(const ValidateArgs& a) {
   if (!a.plant.empty()) {
     opt.plant = LoadParameters(a.plant);
     opt.plant_source = a.plant;
+  }
+  if (!a.baseline.empty()) {
+    opt.baseline = LoadControllerConfig(a.baseline);
+    opt.baseline_source = a.baseline;
   }
   opt.monte_carlo = a.monte_carlo;
   if (!a.report_from.empty()) opt.distribution = LoadPlantDistribution(a.report_from);
@@ -100,6 +104,9 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--plant", a->plant,
                   "Plant parameters (YAML) for every scenario (default: the scenario's plant, "
                   "else the model)");
+  sub->add_option("--baseline", a->baseline,
+                  "Controller file whose delta, Q, R give the hover-LQR baseline (default: "
+                  "--controller's; the input bounds are always --controller's)");
   sub->add_option("--monte-carlo", a->monte_carlo,
                   "Number of plants drawn from --report-from's estimate and covariance")
       ->capture_default_str();

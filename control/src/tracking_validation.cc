@@ -189,10 +189,13 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   report.options = options;
   report.threads = ResolveThreads(options.threads);
   const bool with_baseline = config.type != ControllerType::kLqrHover;
-  ControllerConfig baseline = config;
+  ControllerConfig baseline = options.baseline ? *options.baseline : config;
   baseline.type = ControllerType::kLqrHover;
+  baseline.u_min = config.u_min;
+  baseline.u_max = config.u_max;
   // Controllers are built once here so a bad config fails before any run.
   MakeController(config, model);
+  MakeController(baseline, model);
 
   // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested / 1 baseline).
   struct Job {
@@ -394,6 +397,8 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
   j["model"] = report.model_source;
   j["controller"] = report.controller_source;
   j["controller_type"] = ControllerTypeName(report.config.type);
+  j["baseline"] = report.options.baseline_source.empty() ? report.controller_source
+                                                         : report.options.baseline_source;
   j["all_passed"] = report.all_passed;
   j["wall_time_s"] = report.wall_time_s;
   j["threads"] = report.threads;
@@ -450,7 +455,10 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
   std::ostringstream md;
   md << "# trms validate\n\n";
   md << "Model `" << report.model_source << "`, controller `" << report.controller_source << "` ("
-     << ControllerTypeName(report.config.type) << "), baseline `lqr_hover` with the same bounds. "
+     << ControllerTypeName(report.config.type) << "), baseline `lqr_hover` on the weights of `"
+     << (report.options.baseline_source.empty() ? report.controller_source
+                                                : report.options.baseline_source)
+     << "` with the same input bounds. "
      << "Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
      << Fmt(report.wall_time_s, 3) << " s on " << report.threads << " thread(s).\n\n";
   md << "| scenario | controller | status | RMSE α_v [rad] | RMSE α_h [rad] | after transient α_v | "

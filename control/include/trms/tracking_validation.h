@@ -42,6 +42,13 @@ struct ValidationOptions {
   int threads = 0;                   // 0: all cores
   ClosedLoopOptions closed_loop;
   bool keep_monte_carlo_traces = false;
+  // The baseline's weights (delta, Q, R, rcond_min; type forced to lqr_hover,
+  // input bounds forced to the tested controller's). Absent: the tested
+  // controller's own file. `trms pipeline` passes the start controller, so a
+  // tuned controller is compared with the baseline the user started from, not
+  // with a hover LQR on weights tuned for the adaptive controller.
+  std::optional<ControllerConfig> baseline;
+  std::string baseline_source;
   bool IsValid(std::string* why) const;
 };
 
