@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <sstream>
@@ -468,13 +469,21 @@ void WriteTuningReport(const TuningResult& r, const std::string& json_path,
   const std::string csv = (fs::path(plots_dir) / "convergence.csv").string();
   std::ostringstream out;
   out << "evaluations,best,median,best_so_far,sigma\n";
+  // Failed candidates cost >= kFailurePenalty: written as NaN (gnuplot leaves
+  // a gap), so a generation of failures does not squash the log axis.
+  auto cost = [](double c) { return c >= kFailurePenalty ? std::string("NaN") : FormatDouble(c); };
   for (const auto& g : r.history) {
-    out << g.evaluations << "," << FormatDouble(g.best_cost) << "," << FormatDouble(g.median_cost)
-        << "," << FormatDouble(g.best_so_far) << "," << FormatDouble(g.sigma) << "\n";
+    out << g.evaluations << "," << cost(g.best_cost) << "," << cost(g.median_cost) << ","
+        << cost(g.best_so_far) << "," << FormatDouble(g.sigma) << "\n";
   }
   WriteFileAtomically(csv, out.str());
   Figure fig;
-  fig.title = "trms tune: convergence (start cost " + FormatDouble(r.start_cost) + ")";
+  char title[160];
+  std::snprintf(title, sizeof title,
+                "trms tune: convergence (objective %.4g -> %.4g, %.1f %% better; failed "
+                "candidates not drawn)",
+                r.start_cost, r.best_cost, r.improvement_percent);
+  fig.title = title;
   fig.xlabel = "evaluations";
   PlotPanel costs;
   costs.ylabel = "objective J";
