@@ -235,7 +235,10 @@ int RunPipeline(const PipelineArgs& a) {
          << (var.value("all_passed", false) ? "PASS" : "FAIL") << "\n";
   std::set<std::string> tuned_on;
   for (const auto& f : tune_files) tuned_on.insert(fs::path(f).stem().string());
-  for (const auto& [name, s] : var["scenarios"].items()) {
+  for (const auto& item : var["scenarios"].items()) {
+    // (No structured binding: C++17 lambdas cannot capture one.)
+    const std::string name = item.key();
+    const nlohmann::json& s = item.value();
     // A failed run has no metrics: show its status instead of a number.
     auto rmse = [&](const char* c, const char* ch) -> std::string {
       if (!s.contains(c)) return "n/a";

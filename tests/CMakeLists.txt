@@ -43,7 +43,7 @@ if(TRMS_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND}
       -DBUILD_DIR=${CMAKE_BINARY_DIR} -DPREFIX=${_prefix} -DCONSUMER_BUILD=${_build}
       -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER}
-      -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+      -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -DSANITIZE=${TRMS_FUZZ}
       -DCONTROLLER=${PROJECT_SOURCE_DIR}/data/controllers/default.yaml
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(InstalledPackageConsumer PROPERTIES TIMEOUT 600)
