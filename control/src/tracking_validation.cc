@@ -530,6 +530,13 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
     if (!can_plot || traces.empty()) continue;
     const std::string first = traces.front().first;
     auto col = [&](const std::string& csv, const char* c) { return CsvColumn(csv, c); };
+    // Renders `fig` as <scenario>_<suffix>.png and embeds it in report.md.
+    auto emit = [&](const Figure& fig, const char* suffix, const char* label) {
+      const std::string png = file(name + "_" + suffix + ".png");
+      RenderFigure(fig, png);
+      written.push_back(png);
+      md << "![" << name << " " << label << "](" << Rel(png) << ")\n\n";
+    };
     // References and outputs (the paper's Fig. 4 / Fig. 5).
     {
       Figure fig;
@@ -545,10 +552,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
         }
         fig.panels.push_back(p);
       }
-      const std::string png = file(name + "_tracking.png");
-      RenderFigure(fig, png);
-      written.push_back(png);
-      md << "![" << name << " tracking](" << Rel(png) << ")\n\n";
+      emit(fig, "tracking", "tracking");
     }
     // Tracking errors.
     {
@@ -566,10 +570,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
         p.hlines = {0.0};
         fig.panels.push_back(p);
       }
-      const std::string png = file(name + "_errors.png");
-      RenderFigure(fig, png);
-      written.push_back(png);
-      md << "![" << name << " errors](" << Rel(png) << ")\n\n";
+      emit(fig, "errors", "errors");
     }
     // Inputs with their bounds, and R.
     {
@@ -592,10 +593,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
       pr.lines.push_back({csv0, 1, col(csv0, "R_1"), tr0->controller + " R_1", "lines", ""});
       pr.lines.push_back({csv0, 1, col(csv0, "R_2"), tr0->controller + " R_2", "lines", ""});
       fig.panels.push_back(pr);
-      const std::string png = file(name + "_inputs.png");
-      RenderFigure(fig, png);
-      written.push_back(png);
-      md << "![" << name << " inputs](" << Rel(png) << ")\n\n";
+      emit(fig, "inputs", "inputs");
     }
     // Monte-Carlo envelopes.
     if (sv.tested.monte_carlo && !sv.tested.monte_carlo->t.empty()) {
@@ -617,10 +615,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
                            "reference", "lines lw 2 dt 2 lc rgb 'black'", ""});
         fig.panels.push_back(p);
       }
-      const std::string png = file(name + "_montecarlo.png");
-      RenderFigure(fig, png);
-      written.push_back(png);
-      md << "![" << name << " Monte-Carlo](" << Rel(png) << ")\n\n";
+      emit(fig, "montecarlo", "Monte-Carlo");
     }
   }
   if (plots && !can_plot) md << "(gnuplot not found: no plots were made)\n";

@@ -43,6 +43,17 @@ inline CliResult RunTrms(const std::string& args, const TempDir& dir) {
   return r;
 }
 
+// The shipped Table I model and default controller.
+inline std::string Table1Path() { return SourcePath("data/params/table1.yaml"); }
+inline std::string DefaultControllerPath() { return SourcePath("data/controllers/default.yaml"); }
+
+// 8 s of sine references from hover, no disturbance: ~20 ms per closed loop.
+constexpr const char* kShortScenario =
+    "name: short\nduration: 8\nx0: hover\ntransient: 2\n"
+    "reference:\n  alpha_v: [{type: sine, amplitude: 0.2, period: 8}]\n"
+    "  alpha_h: [{type: sine, amplitude: 0.3, period: 10}]\n"
+    "disturbance:\n  d_v: [{type: constant, value: 0}]\n  d_h: [{type: constant, value: 0}]\n";
+
 // Number of lines in a string (a trailing newline does not count as a line).
 inline int CountLines(const std::string& s) {
   int n = 0;

@@ -19,15 +19,9 @@ using trms::testing::SourcePath;
 using trms::testing::TempDir;
 namespace fs = std::filesystem;
 
-const std::string kModel = SourcePath("data/params/table1.yaml");
-const std::string kController = SourcePath("data/controllers/default.yaml");
-
-// 8 s from hover: ~20 ms per closed-loop run.
-const char* const kShort =
-    "name: short\nduration: 8\nx0: hover\ntransient: 2\n"
-    "reference:\n  alpha_v: [{type: sine, amplitude: 0.2, period: 8}]\n"
-    "  alpha_h: [{type: sine, amplitude: 0.3, period: 10}]\n"
-    "disturbance:\n  d_v: [{type: constant, value: 0}]\n  d_h: [{type: constant, value: 0}]\n";
+const std::string kModel = trms::testing::Table1Path();
+const std::string kController = trms::testing::DefaultControllerPath();
+const std::string kShort = trms::testing::kShortScenario;
 
 std::string Tune(const std::string& scenario, const std::string& out, const std::string& extra) {
   return "tune --model " + kModel + " --controller " + kController + " --scenario " + scenario +

@@ -17,8 +17,8 @@ using trms::testing::SourcePath;
 using trms::testing::TempDir;
 namespace fs = std::filesystem;
 
-const std::string kModel = SourcePath("data/params/table1.yaml");
-const std::string kController = SourcePath("data/controllers/default.yaml");
+const std::string kModel = trms::testing::Table1Path();
+const std::string kController = trms::testing::DefaultControllerPath();
 
 // 12 s of fig4's signals from hover: a few hundred milliseconds per run.
 const char* const kShort =
