@@ -5,6 +5,7 @@
 
 #include "../cli/cli_test_util.h"
 #include "trms/errors.h"
+#include "trms/plant_sampler.h"
 
 namespace trms {
 namespace {
@@ -120,6 +121,42 @@ TEST(Tuning, BadInputRejected) {
   o = TuningOptions();
   o.robust = 3;
   EXPECT_THROW(Tune(NominalParameters(), start, {fig4}, o), InputError);
+}
+
+// Robust tuning: every candidate on K plants drawn from an identification
+// report's covariance; the worst-case statistic is never below the mean.
+TEST(Tuning, RobustOverDrawnPlants) {
+  trms::testing::TempDir dir;
+  const Parameters p = NominalParameters();
+  nlohmann::json rep;
+  for (int i = 0; i < kNumParameters; ++i) rep["parameters"][ParameterTable()[i].name]["estimate"] = p[i];
+  // 5 % standard deviation on the thrust coefficients and the pitch inertia.
+  rep["free_parameters"] = {"a1", "kfv", "kfh"};
+  const double sa = 0.05 * p.a1, sv = 0.05 * p.kfv, sh = 0.05 * p.kfh;
+  rep["covariance"] = {{sa * sa, 0, 0}, {0, sv * sv, 0}, {0, 0, sh * sh}};
+  const std::string report = dir.Write("report.json", rep.dump());
+  const ControllerConfig start = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
+  const Scenario sc = LoadScenario(dir.Write("s.yaml", trms::testing::kShortScenario));
+  TuningOptions o;
+  o.bounds.Resolve(start);
+  o.robust = 3;
+  o.seed = 4;
+  o.distribution = LoadPlantDistribution(report);
+  const std::vector<Parameters> plants = TuningPlants(p, o);
+  ASSERT_EQ(plants.size(), 3u);
+  EXPECT_NE(plants[0].kfv, plants[1].kfv);  // really different plants
+  const double mean = EvaluateTuningObjective(p, start, {sc}, plants, o);
+  o.robust_statistic = RobustStatistic::kWorst;
+  const double worst = EvaluateTuningObjective(p, start, {sc}, plants, o);
+  EXPECT_TRUE(std::isfinite(mean));
+  EXPECT_GE(worst, mean);
+  EXPECT_LT(worst, kFailurePenalty);  // the default copes with +-5 % on every draw
+  o.robust_statistic = RobustStatistic::kMean;
+  o.budget = 20;
+  o.threads = 2;
+  const TuningResult r = Tune(p, start, {sc}, o);
+  EXPECT_DOUBLE_EQ(r.start_cost, mean);
+  EXPECT_LE(r.best_cost, r.start_cost);
 }
 
 TEST(Tuning, BoundsFromTheControllerFilesTuningSection) {
