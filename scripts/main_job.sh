@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-results}
 bash scripts/setup.sh
-bash scripts/build.sh
+TRMS_TARGET=trms bash scripts/build.sh
 start=$(date +%s)
 set +e
 build/bin/trms pipeline --logs data/logs --params data/params/table1.yaml \

@@ -130,5 +130,21 @@ TEST(EveryCommand, MissingUnreadableAndEmptyInputsExitTwoNamingThePath) {
   }
 }
 
+TEST(EveryCommand, UnknownFlagsAndMissingRequiredFlagsExitTwo) {
+  TempDir dir;
+  for (const char* command : {"simulate", "identify", "care", "validate", "tune", "pipeline"}) {
+    const auto bad = RunTrms(std::string(command) + " --frobnicate 3", dir);
+    EXPECT_EQ(bad.exit_code, 2) << command << ": " << bad.err;
+    EXPECT_FALSE(bad.err.empty()) << command;  // CLI11 names the first problem it finds
+    const auto none = RunTrms(command, dir);  // every command has a required flag
+    EXPECT_EQ(none.exit_code, 2) << command << ": " << none.err;
+    EXPECT_THAT(none.err, HasSubstr("required")) << command;
+    const auto help = RunTrms(std::string(command) + " --help", dir);
+    EXPECT_EQ(help.exit_code, 0) << command;
+    EXPECT_THAT(help.out, HasSubstr("--out")) << command;
+  }
+  EXPECT_EQ(RunTrms("fly", dir).exit_code, 2);
+}
+
 }  // namespace
 }  // namespace trms
