@@ -85,6 +85,10 @@ TEST(TuneCli, TwoMpiRanksGiveTheThreadedResult) {
   // OpenMPI refuses root unless told (CI containers run as root); --oversubscribe
   // lets 2 ranks start whatever the slot count of the machine.
   const std::string cmd =
+      // OpenMPI itself leaks at exit (ompi_op_base_op_select, MCA components):
+      // LeakSanitizer is off for this command only; trms's own code runs under
+      // it in the threaded tests.
+      "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 "
       "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " + std::string(TRMS_MPIEXEC) +
       " --oversubscribe -n 2 " + TRMS_BINARY + " " +
       Tune(sc, dir.File("mpi.yaml"), "--budget 20 --seed 6 --threads 1 --quiet --mpi") + " >" +
