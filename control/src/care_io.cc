@@ -84,6 +84,10 @@ CareProblem ParseCareProblem(const std::string& json_text, const std::string& so
     doc = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(source + ": invalid JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range.406: a number literal beyond double's range (found
+    // by fuzz_care_json: "9999e681").
+    throw InputError(source + ": invalid JSON: " + e.what());
   }
   if (!doc.is_object()) {
     throw InputError(source + ": expected a JSON object with keys A, B, Q, R, got " +

@@ -35,7 +35,8 @@ PlantDistribution LoadPlantDistribution(const std::string& report_path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range.
     throw InputError(report_path + ": not valid JSON: " + e.what());
   }
   PlantDistribution dist;

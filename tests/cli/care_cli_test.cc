@@ -154,6 +154,7 @@ TEST_F(CareCli, BadInputIsAnErrorNamingFileAndKeyAndWritesNothing) {
        "key 'R'"},
       {"A_square", R"({"A": [[0, 1]], "B": [[0]], "Q": [[1]], "R": [[1]]})", "key 'A'"},
       {"array", R"([1, 2])", "expected a JSON object"},
+      {"overflow", R"({"A": [[9999e681]], "B": [[1]], "Q": [[1]], "R": [[1]]})", "number overflow"},
   };
   for (const BadCase& c : cases) {
     const std::string in = Write(std::string(c.name) + ".json", c.json);
