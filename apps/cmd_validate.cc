@@ -2,6 +2,7 @@
 // baseline, plots, a Monte-Carlo over identified uncertainty and a verdict.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -76,10 +77,13 @@ int RunValidate(const ValidateArgs& a) {
       const auto v = MetricValue(cv->run, "rmse_after_transient", "alpha_v");
       const auto h = MetricValue(cv->run, "rmse_after_transient", "alpha_h");
       const bool ok = cv->run.status == ClosedLoopStatus::kSuccess;
-      std::printf("  %-14s %-10s %-9s %12.5g %12.5g %s\n", sv.scenario.name.c_str(),
+      // A failed run has no metrics: "-", never a made-up 0 or NaN.
+      char vs[32] = "-", hs[32] = "-";
+      if (ok && std::isfinite(*v)) std::snprintf(vs, sizeof vs, "%.5g", *v);
+      if (ok && std::isfinite(*h)) std::snprintf(hs, sizeof hs, "%.5g", *h);
+      std::printf("  %-14s %-10s %-9s %12s %12s %s\n", sv.scenario.name.c_str(),
                   cv->run.controller.c_str(), ok ? "ok" : ClosedLoopStatusName(cv->run.status),
-                  ok ? *v : 0.0, ok ? *h : 0.0,
-                  cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
+                  vs, hs, cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
       if (!cv->run.passed) {
         for (const auto& f : cv->run.threshold_failures) std::printf("      %s\n", f.c_str());
       }

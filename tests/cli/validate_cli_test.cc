@@ -100,6 +100,9 @@ TEST(ValidateCli, DivergingPlantIsAFailedScenarioNotACrash) {
   EXPECT_TRUE(j["scenarios"]["flip"]["rh_lqr"]["failure"].is_string());
   EXPECT_FALSE(j["scenarios"]["flip"]["rh_lqr"]["failure"].get<std::string>().empty());
   EXPECT_EQ(Slurp(dir.File("out/report.json")).find("NaN"), std::string::npos);
+  // stdout shows the failure, not a number for the missing metrics.
+  EXPECT_THAT(r.out, HasSubstr("flip           rh_lqr     diverged             -            - FAIL"));
+  EXPECT_EQ(r.out.find("nan"), std::string::npos);
 }
 
 TEST(ValidateCli, BrokenScenarioExitsTwoWithFileLineAndWritesNothing) {
