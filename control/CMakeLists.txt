@@ -5,7 +5,7 @@ target_include_directories(trms_control PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(trms_control
   PUBLIC trms_identify Eigen3::Eigen
-  PRIVATE ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json Threads::Threads LAPACK::LAPACK trms_warnings)
+  PRIVATE trms_core_internal ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json Threads::Threads LAPACK::LAPACK trms_warnings)
 if(MPI_CXX_FOUND)
   target_link_libraries(trms_control PUBLIC MPI::MPI_CXX)
   target_compile_definitions(trms_control PUBLIC TRMS_HAVE_MPI=1)

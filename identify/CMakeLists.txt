@@ -4,7 +4,7 @@ add_library(trms_identify ${TRMS_IDENTIFY_SOURCES})
 target_include_directories(trms_identify PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(trms_identify
-  PUBLIC Eigen3::Eigen Ceres::ceres
-  PRIVATE ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json
+  PUBLIC trms_core Eigen3::Eigen Ceres::ceres
+  PRIVATE trms_core_internal ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json
           SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           Threads::Threads trms_warnings)

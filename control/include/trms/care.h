@@ -142,8 +142,9 @@ CareResult SolveCareWarm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 // Same mathematics and statuses as the functions above, except that the
 // Newton step's Lyapunov equation is solved as a linear system in the
 // n(n+1)/2 unknowns of the symmetric X (see care.cc), hence N <= 12.
-// Explicitly instantiated in care.cc for <1,1>, <2,1>, <6,2>; other sizes
-// need a line there. Not thread-safe per object (one solver per thread).
+// Explicitly instantiated for <6,2> in control/src/care_fixed.cc (the tests
+// instantiate <1,1> and <2,1> from the private control/src/care_impl.h); other
+// sizes need such a line. Not thread-safe per object (one solver per thread).
 // Heap: none in Solve/SolveWarm, on every path including failures, with
 // Debian's ATLAS LAPACK (the default here) and with reference LAPACK, for
 // 2N <= 12. ATLAS's DGEQRF, called inside DGGES, mallocs when its workspace is
@@ -178,6 +179,9 @@ class FixedCareSolver {
   const CareOptions& options() const { return options_; }
 
  private:
+  // The one solve sequence (care_impl.h) from X0 (nullptr: robust path only).
+  const Result& Run(const MatN& A, const MatNM& B, const MatN& Q, const MatM& R, const MatN* X0);
+
   CareOptions options_;
   Result result_;
   care_detail::Workspace<N, M> ws_;  // every buffer of the solve (care_detail.h)
