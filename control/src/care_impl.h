@@ -246,6 +246,58 @@ Outcome SchurSolve(Ws& ws, const CareOptions& options) {
   return Outcome();
 }
 
+// Gaussian elimination with partial pivoting, in place, on the column-major
+// K x K matrix a and right-hand side b (solution in b): the fixed-size
+// Lyapunov solve of SolveLyapunov. A pivot below K eps max|a| means a
+// (numerically) singular operator: Ac has eigenvalues lambda_i + lambda_j = 0,
+// so the gain is not stabilising; returns false. The controller spends about
+// a third of its time here (K = 21), so on x86-64 GCC also compiles an
+// AVX2/FMA clone that the loader picks when the processor has it (the same
+// operations; FMA rounds differently in the last bits).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define TRMS_KERNEL_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define TRMS_KERNEL_CLONES
+#endif
+template <int K>
+TRMS_KERNEL_CLONES bool EliminateInPlace(double* a_data, double* b) {
+  auto a = [a_data](int i, int j) -> double& { return a_data[j * K + i]; };
+  double amax = 0;
+  for (int i = 0; i < K * K; ++i) amax = std::max(amax, std::abs(a_data[i]));
+  const double tiny = K * kEps * amax;
+  for (int k = 0; k < K; ++k) {
+    int piv = k;
+    double big = std::abs(a(k, k));
+    for (int i = k + 1; i < K; ++i) {
+      if (std::abs(a(i, k)) > big) {
+        big = std::abs(a(i, k));
+        piv = i;
+      }
+    }
+    if (!(big > tiny)) return false;
+    if (piv != k) {
+      for (int j = k; j < K; ++j) std::swap(a(k, j), a(piv, j));
+      std::swap(b[k], b[piv]);
+    }
+    const double inv = 1.0 / a(k, k);
+    for (int i = k + 1; i < K; ++i) a(i, k) *= inv;
+    for (int j = k + 1; j < K; ++j) {
+      const double akj = a(k, j);
+      if (akj == 0) continue;
+      for (int i = k + 1; i < K; ++i) a(i, j) -= a(i, k) * akj;
+    }
+    const double bk = b[k];
+    for (int i = k + 1; i < K; ++i) b[i] -= a(i, k) * bk;
+  }
+  // Back substitution down the columns (contiguous, vectorised).
+  for (int j = K - 1; j >= 0; --j) {
+    b[j] /= a(j, j);
+    const double bj = b[j];
+    for (int i = 0; i < j; ++i) b[i] -= a(i, j) * bj;
+  }
+  return true;
+}
+
 // ---------------------------------------------------------------------------
 // Lyapunov equation Ac' X + X Ac = -W for the Newton step; writes ws.X.
 // Returns false when the equation is (numerically) singular.
@@ -295,45 +347,10 @@ bool SolveLyapunov(Ws& ws) {
       ws.rhs(index(l, l)) = -ws.W(l, l);
       for (int k = l + 1; k < n; ++k) ws.rhs(index(k, l)) = -kRoot2 * ws.W(k, l);
     }
-    // Gaussian elimination with partial pivoting, in place (column-major, so
-    // the inner loops run down contiguous columns). A pivot below
-    // kS eps max|L| means a (numerically) singular operator: Ac has
-    // eigenvalues lambda_i + lambda_j = 0, so the gain is not stabilising.
-    auto& a = ws.L;
-    auto& b = ws.rhs;
-    const double tiny = kS * kEps * a.cwiseAbs().maxCoeff();
-    for (int k = 0; k < kS; ++k) {
-      int piv = k;
-      double big = std::abs(a(k, k));
-      for (int i = k + 1; i < kS; ++i) {
-        if (std::abs(a(i, k)) > big) {
-          big = std::abs(a(i, k));
-          piv = i;
-        }
-      }
-      if (!(big > tiny)) return false;
-      if (piv != k) {
-        for (int j = k; j < kS; ++j) std::swap(a(k, j), a(piv, j));
-        std::swap(b(k), b(piv));
-      }
-      const double inv = 1.0 / a(k, k);
-      for (int i = k + 1; i < kS; ++i) a(i, k) *= inv;
-      for (int j = k + 1; j < kS; ++j) {
-        const double akj = a(k, j);
-        if (akj == 0) continue;
-        for (int i = k + 1; i < kS; ++i) a(i, j) -= a(i, k) * akj;
-      }
-      const double bk = b(k);
-      for (int i = k + 1; i < kS; ++i) b(i) -= a(i, k) * bk;
-    }
-    for (int k = kS - 1; k >= 0; --k) {
-      double sum = b(k);
-      for (int j = k + 1; j < kS; ++j) sum -= a(k, j) * b(j);
-      b(k) = sum / a(k, k);
-    }
+    if (!EliminateInPlace<kS>(ws.L.data(), ws.rhs.data())) return false;
     for (int l = 0; l < n; ++l) {
-      ws.X(l, l) = b(index(l, l));
-      for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = b(index(k, l)) / kRoot2;
+      ws.X(l, l) = ws.rhs(index(l, l));
+      for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = ws.rhs(index(k, l)) / kRoot2;
     }
     return true;
   } else {

@@ -21,10 +21,18 @@ const char* ClosedLoopStatusName(ClosedLoopStatus s) {
 
 SimulatorOptions ClosedLoopOptions::DefaultSimulatorOptions() {
   SimulatorOptions o;
+  o.method = SimulatorOptions::Method::kDormandPrince;
+  o.rtol = 1e-7;
+  o.atol = 1e-8;
+  return o;
+}
+
+SimulatorOptions ClosedLoopOptions::HighAccuracySimulatorOptions() {
+  SimulatorOptions o;
   o.method = SimulatorOptions::Method::kAdams;
-  o.nonlinear_solver = SimulatorOptions::NonlinearSolver::kFixedPoint;
-  o.rtol = 1e-6;
-  o.atol = 1e-6;
+  o.nonlinear_solver = SimulatorOptions::NonlinearSolver::kNewton;
+  o.rtol = 1e-10;
+  o.atol = 1e-12;
   return o;
 }
 
@@ -42,7 +50,14 @@ bool ClosedLoopOptions::IsValid(std::string* why) const {
 }
 
 namespace {
-// Empty when x is within the bounds, else the reason.
+bool WithinBounds(const StateVector& x, const ClosedLoopOptions& o) {
+  return x.allFinite() && std::abs(x(kAlphaV)) <= o.max_abs_alpha_v &&
+         std::abs(x(kAlphaH)) <= o.max_abs_alpha_h &&
+         std::max(std::abs(x(kDAlphaV)), std::abs(x(kDAlphaH))) <= o.max_abs_rate &&
+         std::max(std::abs(x(kOmegaM)), std::abs(x(kOmegaT))) <= o.max_abs_rotor_speed;
+}
+
+// The reason x is outside the bounds (only called when it is).
 std::string OutOfBounds(const StateVector& x, const ClosedLoopOptions& o) {
   std::ostringstream ss;
   if (!x.allFinite()) {
@@ -98,11 +113,10 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * delta;
     const StateVector x = sim.state();
-    const std::string bad = OutOfBounds(x, options);
-    if (!bad.empty()) {
+    if (!WithinBounds(x, options)) {
       res.status = ClosedLoopStatus::kDiverged;
       res.failure_time = t;
-      res.message = "diverged at t = " + FormatDouble(t) + " s: " + bad;
+      res.message = "diverged at t = " + FormatDouble(t) + " s: " + OutOfBounds(x, options);
       break;
     }
     StateVector xm = x;

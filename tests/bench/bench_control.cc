@@ -80,13 +80,15 @@ void StepBenchmark(benchmark::State& state, ControllerType type) {
   restart();
   std::vector<double> own;
   own.reserve(1 << 20);
-  long solves = 0, iterations = 0, steps = 0;
+  long solves = 0, iterations = 0, steps = 0, fallbacks = 0, rescaled = 0;
   for (auto _ : state) {
     state.SetIterationTime(sample());
     const StepInfo& info = ctrl->last_step();
     if (own.size() < own.capacity()) own.push_back(info.elapsed_s);
     solves += info.care_solves;
     iterations += info.newton_iterations;
+    if (info.events & kEventCareFallback) ++fallbacks;
+    if (info.rescales > 0) ++rescaled;
     ++steps;
     if (k == last) restart();
   }
@@ -95,6 +97,8 @@ void StepBenchmark(benchmark::State& state, ControllerType type) {
   state.counters["care_solves_per_step"] = static_cast<double>(solves) / static_cast<double>(steps);
   state.counters["newton_iterations_per_step"] =
       static_cast<double>(iterations) / static_cast<double>(steps);
+  state.counters["fallback_share"] = static_cast<double>(fallbacks) / static_cast<double>(steps);
+  state.counters["rescaled_share"] = static_cast<double>(rescaled) / static_cast<double>(steps);
 }
 
 void BM_ControllerStep(benchmark::State& state) { StepBenchmark(state, ControllerType::kRhLqr); }
@@ -108,14 +112,27 @@ BENCHMARK(BM_ControllerStepLqrHover)->UseManualTime();
 
 // The whole 60 s fig4 scenario from x0 = 0 (6001 samples). Counters: the
 // share of the controller (sum of Step times) and CVODE steps per sample.
-void ClosedLoopBenchmark(benchmark::State& state, ControllerType type) {
+// The plant integrator of the loop before the Dormand-Prince default: CVODE
+// Adams with fixed-point iterations, rtol = atol = 1e-6, restarted at every
+// sample (the *Cvode benchmarks, measured in the same run as the baseline).
+ClosedLoopOptions CvodeLoop() {
+  ClosedLoopOptions o;
+  o.simulator.method = SimulatorOptions::Method::kAdams;
+  o.simulator.nonlinear_solver = SimulatorOptions::NonlinearSolver::kFixedPoint;
+  o.simulator.rtol = 1e-6;
+  o.simulator.atol = 1e-6;
+  return o;
+}
+
+void ClosedLoopBenchmark(benchmark::State& state, ControllerType type,
+                         const ClosedLoopOptions& options = ClosedLoopOptions()) {
   ControllerConfig cfg = DefaultConfig();
   cfg.type = type;
   auto ctrl = MakeController(cfg, NominalParameters());
   double controller_s = 0, wall_s = 0;
   long steps = 0, samples = 0;
   for (auto _ : state) {
-    ClosedLoopResult r = RunClosedLoop(Fig4(), NominalParameters(), *ctrl);
+    ClosedLoopResult r = RunClosedLoop(Fig4(), NominalParameters(), *ctrl, options);
     if (!r.ok()) state.SkipWithError(r.message.c_str());
     for (double e : r.step_time_s) controller_s += e;
     wall_s += r.wall_time_s;
@@ -124,7 +141,7 @@ void ClosedLoopBenchmark(benchmark::State& state, ControllerType type) {
     benchmark::DoNotOptimize(r);
   }
   state.counters["controller_share"] = controller_s / wall_s;
-  state.counters["cvode_steps_per_sample"] = static_cast<double>(steps) / static_cast<double>(samples);
+  state.counters["plant_steps_per_sample"] = static_cast<double>(steps) / static_cast<double>(samples);
 }
 
 void BM_ClosedLoopFig4(benchmark::State& state) { ClosedLoopBenchmark(state, ControllerType::kRhLqr); }
@@ -134,5 +151,15 @@ void BM_ClosedLoopFig4LqrHover(benchmark::State& state) {
   ClosedLoopBenchmark(state, ControllerType::kLqrHover);
 }
 BENCHMARK(BM_ClosedLoopFig4LqrHover)->Unit(benchmark::kMillisecond);
+
+void BM_ClosedLoopFig4Cvode(benchmark::State& state) {
+  ClosedLoopBenchmark(state, ControllerType::kRhLqr, CvodeLoop());
+}
+BENCHMARK(BM_ClosedLoopFig4Cvode)->Unit(benchmark::kMillisecond);
+
+void BM_ClosedLoopFig4LqrHoverCvode(benchmark::State& state) {
+  ClosedLoopBenchmark(state, ControllerType::kLqrHover, CvodeLoop());
+}
+BENCHMARK(BM_ClosedLoopFig4LqrHoverCvode)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "test_util.h"
 #include "trms/rh_lqr.h"
+#include "trms/tracking_validation.h"
 
 namespace trms {
 namespace {
@@ -159,8 +160,7 @@ TEST(ClosedLoop, DefaultToleranceAgreesWithTightIntegration) {
   auto ctrl = MakeController(cfg, NominalParameters());
   const ClosedLoopResult a = RunClosedLoop(s, NominalParameters(), *ctrl);
   ClosedLoopOptions tight;
-  tight.simulator.rtol = 1e-10;
-  tight.simulator.atol = 1e-12;
+  tight.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();
   const ClosedLoopResult b = RunClosedLoop(s, NominalParameters(), *ctrl, tight);
   ASSERT_TRUE(a.ok() && b.ok());
   ASSERT_EQ(a.size(), b.size());
@@ -175,6 +175,65 @@ TEST(ClosedLoop, DefaultToleranceAgreesWithTightIntegration) {
     // Measured 0.05 %; bounded by the chaotic sensitivity, not the tolerance.
     EXPECT_LE(std::abs(ra - rb), 0.1 * rb) << "channel " << ch;
   }
+}
+
+// The closed loop's default integrator (Dormand-Prince 5(4), rtol 1e-7)
+// against the high-accuracy reference (CVODE Adams-Newton, rtol 1e-10) on
+// every shipped scenario, both controllers as shipped (default.yaml): the
+// same status and verdict, and the metrics the verdicts use.
+TEST(ClosedLoop, ExplicitIntegratorMatchesCvodeOnEveryShippedScenario) {
+  ControllerConfig cfg = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
+  double worst_spread = 0;
+  for (const char* name : {"fig4", "fig5", "fast_reference", "mismatch15", "noise", "rest_start"}) {
+    const Scenario s = Load(name);
+    const Parameters plant = s.PlantFrom(s.plant ? *s.plant : NominalParameters());
+    for (ControllerType type : {ControllerType::kRhLqr, ControllerType::kLqrHover}) {
+      cfg.type = type;
+      auto ctrl = MakeController(cfg, NominalParameters());
+      const ClosedLoopResult fast = RunClosedLoop(s, plant, *ctrl);
+      ClosedLoopOptions accurate;
+      accurate.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();
+      const ClosedLoopResult ref = RunClosedLoop(s, plant, *ctrl, accurate);
+      // The loop's own sensitivity: two CVODE runs at rtol 1e-10 that differ
+      // only in the nonlinear solver.
+      ClosedLoopOptions accurate2 = accurate;
+      accurate2.simulator.nonlinear_solver = SimulatorOptions::NonlinearSolver::kFixedPoint;
+      const ClosedLoopResult ref2 = RunClosedLoop(s, plant, *ctrl, accurate2);
+      const RunSummary a = SummarizeRun(s, cfg, fast), b = SummarizeRun(s, cfg, ref);
+      const RunSummary c = SummarizeRun(s, cfg, ref2);
+      ASSERT_EQ(fast.status, ref.status) << name << ": " << fast.message << " / " << ref.message;
+      EXPECT_EQ(a.passed, b.passed) << name;
+      double dy = 0;
+      for (size_t k = 0; k < std::min(fast.size(), ref.size()); ++k) {
+        dy = std::max(dy, (fast.y[k] - ref.y[k]).cwiseAbs().maxCoeff());
+      }
+      for (int ch = 0; ch < 2; ++ch) {
+        const double ra = a.metrics.after_transient.channels[ch].rmse;
+        const double rb = b.metrics.after_transient.channels[ch].rmse;
+        const double rc = c.metrics.after_transient.channels[ch].rmse;
+        const double rel = std::abs(ra - rb) / rb, spread = std::abs(rc - rb) / rb;
+        worst_spread = std::max(worst_spread, spread);
+        if (type == ControllerType::kLqrHover) {
+          // Measured <= 2.6e-7 relative, max |dy| <= 1.1e-6 rad.
+          EXPECT_LE(rel, 1e-4) << name << " channel " << ch;
+          EXPECT_LE(dy, 1e-5) << name;
+        } else {
+          // The adaptive loop amplifies any difference near rotor-speed zero
+          // crossings (step 6's discrete rescales): on fig4, fig5,
+          // fast_reference and mismatch15 two CVODE runs at rtol 1e-10 that
+          // differ only in the nonlinear solver disagree by 0.02-11 %, and
+          // Dormand-Prince differs from the reference by the same order
+          // (measured 0.05-10 %). On noise and rest_start, where no such
+          // crossing is near, both differences are below 1.3e-6. The
+          // integrator's own error is what the lqr_hover rows above and
+          // simulator_test.cc measure; here the verdicts must agree.
+          EXPECT_LE(rel, 0.15) << name << " channel " << ch;
+        }
+      }
+    }
+  }
+  // The sensitivity is real (not an artefact of one integrator).
+  EXPECT_GT(worst_spread, 1e-3);
 }
 
 TEST(ClosedLoop, NoiseIsSeededAndReachesOnlyTheController) {
@@ -218,8 +277,13 @@ TEST(ClosedLoop, DivergenceAndSimulationFailureAreStatusesWithTheirCause) {
   starved.simulator.max_steps = 1;
   const ClosedLoopResult f = RunClosedLoop(s, NominalParameters(), *ctrl, starved);
   EXPECT_EQ(f.status, ClosedLoopStatus::kSimulationFailure);
-  EXPECT_NE(f.message.find("CVODE failed"), std::string::npos) << f.message;
+  EXPECT_NE(f.message.find("more than 1 steps"), std::string::npos) << f.message;
   EXPECT_STREQ(ClosedLoopStatusName(f.status), "simulation_failure");
+  starved.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();
+  starved.simulator.max_steps = 1;
+  const ClosedLoopResult g = RunClosedLoop(s, NominalParameters(), *ctrl, starved);
+  EXPECT_EQ(g.status, ClosedLoopStatus::kSimulationFailure);
+  EXPECT_NE(g.message.find("CVODE failed"), std::string::npos) << g.message;
 }
 
 TEST(ClosedLoop, PlantMismatchChangesThePlantOnly) {

@@ -142,6 +142,57 @@ TEST(Simulator, FixedPointIterationAgreesWithFineRk4) {
   }
 }
 
+// The explicit Dormand-Prince 5(4) integrator (the closed loop's default) on
+// the same 20 s of multisine against the converged RK4 reference, at the
+// closed loop's tolerances (rtol 1e-7, atol 1e-8) and tight ones, beside CVODE
+// at the same tolerances.
+TEST(Simulator, DormandPrinceAgreesWithFineRk4) {
+  const Parameters p = NominalParameters();
+  const Equilibrium hover = ComputeEquilibrium(p, 0, 0);
+  ExcitationOptions eo;
+  eo.duration = 20;
+  eo.dt = 0.01;
+  eo.seed = 3;
+  const InputSequence seq = MakeExcitation(hover.u, eo);
+  const auto ref = Rk4Reference(p, hover.x, seq, 80);
+  for (const double tol : {1e-7, 1e-10}) {
+    SimulatorOptions dp;
+    dp.method = SimulatorOptions::Method::kDormandPrince;
+    dp.rtol = tol;
+    dp.atol = tol < 1e-8 ? 1e-12 : 1e-8;
+    SimulatorOptions cvode = dp;
+    cvode.method = SimulatorOptions::Method::kAdams;
+    double worst[2] = {0, 0}, worst_angle[2] = {0, 0};
+    long steps[2] = {0, 0};
+    for (int m = 0; m < 2; ++m) {
+      Simulator sim(p, m == 0 ? dp : cvode);
+      sim.Reset(0, hover.x);
+      for (size_t k = 0; k + 1 < seq.t.size(); ++k) {
+        ASSERT_TRUE(sim.Advance(seq.t[k + 1], seq.u[k], DisturbanceFn()).ok());
+        worst[m] = std::max(worst[m], (sim.state() - ref[k + 1]).cwiseAbs().maxCoeff());
+        worst_angle[m] =
+            std::max(worst_angle[m], (sim.state() - ref[k + 1]).head<2>().cwiseAbs().maxCoeff());
+      }
+      steps[m] = sim.total_steps();
+    }
+    std::printf("rtol %g vs RK4 reference: Dormand-Prince worst |error| %.3g (angles %.3g, %ld steps), "
+                "CVODE Adams %.3g (angles %.3g, %ld steps)\n",
+                tol, worst[0], worst_angle[0], steps[0], worst[1], worst_angle[1], steps[1]);
+    // Measured: rtol 1e-7: 8.0e-10 (angles 2.4e-11 rad) in 2000 steps, one
+    // per 10 ms sample (CVODE Adams: 3.4e-4, angles 6.7e-6 rad, 13 840
+    // steps); rtol 1e-10: 4.1e-11 in 5405 steps (CVODE 9.7e-8, 29 808 steps).
+    // Bounds: measured x 1.25, and never worse on the angles than CVODE at
+    // the same tolerances.
+    EXPECT_LE(worst_angle[0], worst_angle[1]);
+    if (tol < 1e-8) {
+      EXPECT_LT(worst[0], 5.1e-11);
+    } else {
+      EXPECT_LT(worst[0], 1e-9);
+      EXPECT_LT(worst_angle[0], 3e-11);
+    }
+  }
+}
+
 // Zero-order hold: a step in u at t_k has no effect before t_k.
 TEST(Simulator, ZeroOrderHoldRespected) {
   const Parameters p = NominalParameters();

@@ -22,10 +22,11 @@
 namespace trms {
 
 struct ClosedLoopOptions {
-  // The plant's integrator. The closed loop restarts CVODE at every sample (the
-  // input changes there); the defaults rtol 1e-6, atol 1e-8 [rad, rad/s] keep
-  // the traces within ~1e-6 rad of a 1e-10-tolerance run (closed_loop_test.cc)
-  // at a fraction of the cost.
+  // The plant's integrator. Default: the explicit Dormand-Prince 5(4) pair
+  // (simulator.h), rtol 1e-7, atol 1e-8 [rad, rad/s], which keeps its step
+  // size across the sample boundaries where the input changes;
+  // closed_loop_test.cc bounds its distance from HighAccuracySimulatorOptions
+  // (CVODE Adams-Newton at rtol 1e-10) on every shipped scenario.
   SimulatorOptions simulator = DefaultSimulatorOptions();
   // Divergence: the run fails when the plant leaves these bounds.
   double max_abs_alpha_v = 1.5707963267948966;  // [rad] pi/2: the beam is vertical
@@ -34,6 +35,10 @@ struct ClosedLoopOptions {
   double max_abs_rotor_speed = 1000.0;          // |omega_m|, |omega_t| [rad/s]; U allows ~330
   bool IsValid(std::string* why) const;
   static SimulatorOptions DefaultSimulatorOptions();
+  // The reference for accuracy checks (`trms validate --accurate`): CVODE
+  // Adams with Newton iterations, rtol 1e-10, atol 1e-12, restarted at every
+  // sample.
+  static SimulatorOptions HighAccuracySimulatorOptions();
 };
 
 enum class ClosedLoopStatus {

@@ -47,11 +47,7 @@ const char* DisturbanceName(int i);  // d_v, d_h
 //   | 0     a7 c   a7     0  |
 //   | a6    0      0      a6 |
 template <typename T>
-Eigen::Matrix<T, 4, 4> MassMatrix(const T& alpha_v, const ParameterSet<T>& p) {
-  using std::cos;
-  using std::sin;
-  const T s = sin(alpha_v);
-  const T c = cos(alpha_v);
+Eigen::Matrix<T, 4, 4> MassMatrixSinCos(const T& s, const T& c, const ParameterSet<T>& p) {
   const T i12 = p.a2 * s - p.a3 * c;
   const T i22 = p.a5 + p.a4 * c * c;
   Eigen::Matrix<T, 4, 4> M;
@@ -60,6 +56,47 @@ Eigen::Matrix<T, 4, 4> MassMatrix(const T& alpha_v, const ParameterSet<T>& p) {
        T(0), p.a7 * c, p.a7, T(0),
        p.a6, T(0), T(0), p.a6;
   return M;
+}
+template <typename T>
+Eigen::Matrix<T, 4, 4> MassMatrix(const T& alpha_v, const ParameterSet<T>& p) {
+  using std::cos;
+  using std::sin;
+  return MassMatrixSinCos(T(sin(alpha_v)), T(cos(alpha_v)), p);
+}
+
+// Solves M a = b for a symmetric positive definite 4 x 4 M by Cholesky
+// (M = L L'), written out for the fixed size: Eigen's LLT runs its general
+// unblocked loops here, which took a fifth of the model's time in the closed
+// loop's profile. Returns false when M is not positive definite (a pivot
+// that is not > 0, NaN included).
+template <typename T>
+bool SolveSpd4(const Eigen::Matrix<T, 4, 4>& M, const Eigen::Matrix<T, 4, 1>& b,
+               Eigen::Matrix<T, 4, 1>* a) {
+  using std::sqrt;
+  T L[4][4];
+  for (int j = 0; j < 4; ++j) {
+    T d = M(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > T(0))) return false;
+    L[j][j] = sqrt(d);
+    for (int i = j + 1; i < 4; ++i) {
+      T v = M(i, j);
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+      L[i][j] = v / L[j][j];
+    }
+  }
+  T y[4];
+  for (int i = 0; i < 4; ++i) {
+    T v = b(i);
+    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
+    y[i] = v / L[i][i];
+  }
+  for (int i = 3; i >= 0; --i) {
+    T v = y[i];
+    for (int k = i + 1; k < 4; ++k) v -= L[k][i] * (*a)(k);
+    (*a)(i) = v / L[i][i];
+  }
+  return true;
 }
 
 struct TrmsModel {
@@ -80,7 +117,7 @@ struct TrmsModel {
     const T wm = x[kOmegaM];
     const T wt = x[kOmegaT];
 
-    const Eigen::Matrix<T, 4, 4> M = MassMatrix(x[kAlphaV], p);
+    const Eigen::Matrix<T, 4, 4> M = MassMatrixSinCos(s, c, p);
 
     // Coriolis/centrifugal and gravity terms N(q, qdot). c31 uses dalpha_h
     // (MODEL.md [fix]).
@@ -104,9 +141,8 @@ struct TrmsModel {
     rhs(3) = u[1] - p.kth * wt2 - p.Btr * wt;
 
     // M is SPD over the valid domain: solve by Cholesky, never invert.
-    const Eigen::LLT<Eigen::Matrix<T, 4, 4>> llt(M);
-    if (llt.info() != Eigen::Success) return false;
-    const Eigen::Matrix<T, 4, 1> acc = llt.solve(rhs);
+    Eigen::Matrix<T, 4, 1> acc;
+    if (!SolveSpd4(M, rhs, &acc)) return false;
 
     xdot[0] = dv;
     xdot[1] = dh;

@@ -1,11 +1,12 @@
 // The TRMS plant simulated by SUNDIALS CVODE (Adams by default, BDF on request;
 // Newton iterations with the dense linear solver by default, fixed-point on
 // request; the Jacobian df/dx is forward-mode autodiff of TrmsModel, never
-// finite differences).
+// finite differences), or by an explicit embedded Runge-Kutta 5(4) pair
+// (Dormand-Prince, the closed loop's default: see SimulatorOptions::Method).
 //
 // Inputs are zero-order hold: Advance(t1, u, d) integrates from the current
 // time to t1 with u constant, restarting the integrator (CVodeReInit) at every
-// call, so no step ever crosses an input change. A CVODE failure is returned as
+// call, so no step ever crosses an input change. A failure is returned as
 // data (status, time, flag, CVODE's message), never a silent wrong trajectory.
 #pragma once
 
@@ -23,7 +24,15 @@ struct SimulatorOptions {
   // or Adams-Moulton (orders 1-12, more accurate per step on this non-stiff
   // model). Both use Newton iterations with the dense solver and the autodiff
   // Jacobian.
-  enum class Method { kBdf, kAdams };
+  // kDormandPrince: the explicit Runge-Kutta 5(4) pair of Dormand and Prince
+  // (1980) with local extrapolation, first-same-as-last stages and the usual
+  // step-size controller on the same rtol/atol norm as CVODE's. A one-step
+  // method restarts at an input change at no cost and keeps its step size
+  // across it, where CVODE restarts at order 1 with a new initial step at
+  // every sample (10 us a sample on the closed loop). Non-stiff models only
+  // (no Jacobian): the TRMS at Table I's constants has its fastest mode at about
+  // -33 1/s against 10 ms samples. Only `max_steps` and the tolerances apply.
+  enum class Method { kBdf, kAdams, kDormandPrince };
   Method method = Method::kAdams;
   // Nonlinear solver of every implicit step: Newton iterations (dense LU of
   // I - gamma J with the autodiff Jacobian; robust also for stiff parameter
@@ -78,15 +87,19 @@ class Simulator {
   const Parameters& params() const { return params_; }
   long total_steps() const { return total_steps_; }
 
-  struct Impl;  // CVODE callbacks reach the simulator through this
+  struct Impl;        // CVODE callbacks reach the simulator through this
+  struct ExplicitRk;  // the Dormand-Prince integrator (simulator.cc)
 
  private:
+  AdvanceOutcome AdvanceExplicit(double t1, const InputVector& u, const DisturbanceFn& d);
+
   Parameters params_;
   SimulatorOptions options_;
   double t_ = 0;
   StateVector x_ = StateVector::Zero();
   long total_steps_ = 0;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<Impl> impl_;        // CVODE (nullptr for kDormandPrince)
+  std::unique_ptr<ExplicitRk> erk_;   // kDormandPrince (nullptr for CVODE)
 };
 
 // A whole trajectory on a zero-order-hold input sequence: u[k] (and, when
