@@ -1,7 +1,6 @@
 # One test binary per library (compiling Ceres/Eigen templates is the slow
 # part of the build; fewer binaries keep it lean on 2 cores).
 set(TRMS_SOURCE_DIR ${PROJECT_SOURCE_DIR})
-get_filename_component(TRMS_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
 
 if(TRMS_BUILD_TESTS)
   include(GoogleTest)
@@ -23,7 +22,7 @@ if(TRMS_BUILD_TESTS)
       target_link_libraries(trms_${unit}_tests PRIVATE trms_control trms_identify
         GTest::gtest GTest::gtest_main ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json trms_warnings)
       target_compile_definitions(trms_${unit}_tests PRIVATE
-        TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}" TRMS_SHARED_DIR="${TRMS_SHARED_DIR}"
+        TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}"
         TRMS_BINARY="$<TARGET_FILE:trms>" TRMS_MPIEXEC="${TRMS_MPIEXEC}")
       add_dependencies(trms_${unit}_tests trms)
       gtest_discover_tests(trms_${unit}_tests DISCOVERY_TIMEOUT 60
@@ -58,4 +57,11 @@ if(TRMS_BUILD_TESTS)
       -DCONTROLLER=${PROJECT_SOURCE_DIR}/data/controllers/default.yaml
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(InstalledPackageConsumer PROPERTIES TIMEOUT 600)
+endif()
+
+# The repository stands alone: no tracked file names a folder outside it.
+if(TRMS_BUILD_TESTS)
+  add_test(NAME SelfContainedRepository
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_self_contained.cmake)
 endif()

@@ -276,7 +276,7 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
       << "   # F singular below this reciprocal condition number (step 3)\n";
   if (c.c_hat_filter > 0) {
     out << "c_hat_filter: " << FormatDouble(c.c_hat_filter)
-        << "   # [s] low-pass time constant on c^ (0: MODEL.md's c^)\n";
+        << "   # [s] low-pass time constant on c^ (0: docs/model.md's c^)\n";
   }
   WriteFileAtomically(path, out.str());
 }

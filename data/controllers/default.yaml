@@ -20,7 +20,7 @@ u_min:       [-0.03, -0.01]
 u_max:       [0.03, 0.01]
 rcond_min:   1e-9
 # Extension (controller_config.h, rh_lqr.h): low-pass c^ with a 0.1 s time constant. 0 (or no key)
-# is MODEL.md's algorithm exactly; with 1 mrad of angle noise that c^ puts the inputs on their
+# is docs/model.md's algorithm exactly; with 1 mrad of angle noise that c^ puts the inputs on their
 # bounds most of the time (data/scenarios/noise.yaml: RMSE after transient 0.039/0.054 rad with 0,
 # 0.012/0.023 rad with 0.1 s), while fig4/fig5 without noise track the same (within 4 %).
 c_hat_filter: 0.1      # [s]

@@ -1,6 +1,6 @@
-# Table I of the seed paper with the fixes of ../shared/MODEL.md (kg, r_mr, ktt).
+# Table I of the seed paper with the fixes of docs/model.md (kg, r_mr, ktt).
 # Every key: value  # [unit] meaning. trms identify writes files of this schema.
-# TRMS parameters (keys and units of ../shared/MODEL.md).
+# TRMS parameters (keys and units of docs/model.md).
 a1:    0.0347                  # [kg m^2] lumped inertia (pitch)
 a2:    0.0013                  # [kg m^2] lumped inertia (pitch-yaw coupling, sin)
 a3:    0.0002497               # [kg m^2] lumped inertia (pitch-yaw coupling, cos)

@@ -5,7 +5,7 @@
 # a7 0.80, b1 1.22, b2 0.80, kfv 1.20, kfh 0.78, ktv 1.25, ktm 0.80, kth 1.25,
 # ktt 0.75, Bv 1.30, Bh 0.75, Fv 1.25, Fh 0.80, Bmr 1.20, Btr 0.80, Cc 1.25,
 # kg 0.80; ah0 is 0.11 rad (24 %) from Table I's.
-# TRMS parameters (keys and units of ../shared/MODEL.md).
+# TRMS parameters (keys and units of docs/model.md).
 a1:    0.0434                  # [kg m^2] lumped inertia (pitch)
 a2:    0.001                   # [kg m^2] lumped inertia (pitch-yaw coupling, sin)
 a3:    0.0003                  # [kg m^2] lumped inertia (pitch-yaw coupling, cos)

@@ -1,5 +1,5 @@
 # The paper's Fig. 4: sinus references and time-dependent disturbances
-# (numbers of ../shared/MODEL.md, section "The paper's simulations").
+# (numbers of docs/model.md, section "The paper's simulations").
 # Starts from x0 = 0: level beam, rotors stopped.
 name: fig4
 duration: 60           # [s]

@@ -155,7 +155,7 @@ void SaveParameters(const std::string& path, const Parameters& p,
                     const std::vector<std::string>& header) {
   std::ostringstream out;
   for (const auto& line : header) out << "# " << line << "\n";
-  out << "# TRMS parameters (keys and units of ../shared/MODEL.md).\n";
+  out << "# TRMS parameters (keys and units of docs/model.md).\n";
   for (int i = 0; i < kNumParameters; ++i) {
     std::string key = std::string(kTable[i].name) + ":";
     key.resize(7, ' ');

@@ -709,7 +709,8 @@ TEST(CareFixed, SolveAndSolveWarmDoNotAllocate) {
 // TestSolveContinuousAre: for each case not known to fail, SciPy asserts
 //   assert_array_almost_equal(x a + a' x + q - x b solve(r, b' x), 0, decimal=min_decimal),
 // i.e. every entry of that residual below 1.5 10^-min_decimal. The cases
-// (data and min_decimal) are read from ../shared/benchmarks/carex_cases.json.
+// (data and min_decimal) are read from tests/data/carex_cases.json (see
+// tests/data/README.md); a missing file is a failure, not a skip.
 
 MatrixXd JsonMatrix(const nlohmann::json& v) {
   MatrixXd m(v.size(), v[0].size());
@@ -720,9 +721,9 @@ MatrixXd JsonMatrix(const nlohmann::json& v) {
 }
 
 TEST(Carex, MeetsSciPyAccuracy) {
-  const std::string path = std::string(TRMS_SHARED_DIR) + "/benchmarks/carex_cases.json";
+  const std::string path = std::string(TRMS_SOURCE_DIR) + "/tests/data/carex_cases.json";
   std::ifstream in(path);
-  if (!in) GTEST_SKIP() << path << " not found: CAREX benchmark skipped";
+  ASSERT_TRUE(in) << path << " not found: the CAREX data ships with the repository";
   const nlohmann::json cases = nlohmann::json::parse(in);
   ASSERT_TRUE(cases.is_array());
   ASSERT_GE(cases.size(), 20u);

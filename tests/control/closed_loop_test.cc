@@ -18,7 +18,7 @@ using testing::TempDir;
 
 Scenario Load(const std::string& name) { return LoadScenario(SourcePath("data/scenarios/" + name + ".yaml")); }
 
-// The shipped default with MODEL.md's unfiltered c^ (the paper's algorithm
+// The shipped default with docs/model.md's unfiltered c^ (the paper's algorithm
 // exactly; the regression values below were measured so).
 ControllerConfig Config(ControllerType type) {
   ControllerConfig c = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
@@ -128,7 +128,7 @@ INSTANTIATE_TEST_SUITE_P(
              0.016327 * kMargin, 0.018130 * kMargin}));
 
 // Measurement noise (data/scenarios/noise.yaml: fig4 with 1 mrad on the
-// angles): MODEL.md's c^ divides it by delta; the c_hat_filter extension
+// angles): docs/model.md's c^ divides it by delta; the c_hat_filter extension
 // (0.1 s, the shipped default) restores the noise-free tracking. Measured
 // RMSE after the transient [rad]: unfiltered 0.03852 / 0.05428, filtered
 // 0.01240 / 0.02269 (alpha_v / alpha_h); bounds: measured x 1.25.

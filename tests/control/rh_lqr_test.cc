@@ -18,7 +18,7 @@ namespace {
 
 using testing::MakeScenario;
 
-// The shipped default with MODEL.md's unfiltered c^ (c_hat_filter = 0), so
+// The shipped default with docs/model.md's unfiltered c^ (c_hat_filter = 0), so
 // steps 2-4 can be checked against the formulas as written.
 ControllerConfig Default() {
   ControllerConfig c = DefaultControllerConfig();

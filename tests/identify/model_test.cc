@@ -16,7 +16,7 @@ TEST(Model, HoverMatchesModelMd) {
   const Parameters p = NominalParameters();
   const Equilibrium eq = ComputeEquilibrium(p, 0.0, 0.0);
   ASSERT_TRUE(eq.converged);
-  // MODEL.md's reference point (4-5 significant digits as printed there).
+  // docs/model.md's reference point (4-5 significant digits as printed there).
   EXPECT_NEAR(eq.x(kOmegaM), 119.58, 0.005);
   EXPECT_NEAR(eq.x(kOmegaT), 141.42, 0.005);
   EXPECT_NEAR(eq.u(kTauM), 1.0594e-2, 0.00005e-2);
@@ -40,7 +40,7 @@ TEST(Model, EquilibriumAwayFromHover) {
 TEST(Model, RestWithRotorsOff) {
   const Parameters p = NominalParameters();
   const StateVector x = RestState(p);
-  EXPECT_NEAR(x(kAlphaV), -0.18720, 5e-6);  // MODEL.md
+  EXPECT_NEAR(x(kAlphaV), -0.18720, 5e-6);  // docs/model.md
   EXPECT_DOUBLE_EQ(x(kAlphaH), -0.4602);
   StateVector f;
   ASSERT_TRUE(EvaluateModel(p, x, InputVector::Zero(), DisturbanceVector::Zero(), &f));

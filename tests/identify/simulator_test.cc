@@ -60,7 +60,7 @@ TEST(Simulator, RotorSpinDownMatchesAnalyticSolution) {
   EXPECT_LT(worst, 1e-8);
 }
 
-// MODEL.md accuracy target: with rtol 1e-10 the states agree with an
+// docs/model.md accuracy target: with rtol 1e-10 the states agree with an
 // independent high-accuracy integration to <= 1e-7 over 20 s of excitation.
 TEST(Simulator, AgreesWithFineRk4OverTwentySecondsOfMultisine) {
   const Parameters p = NominalParameters();

@@ -66,7 +66,7 @@ class Controller {
   virtual ControllerType type() const = 0;
   const char* name() const { return ControllerTypeName(type()); }
 
-  // Back to the state before the first sample (MODEL.md step 1).
+  // Back to the state before the first sample (docs/model.md step 1).
   virtual void Reset() = 0;
 
   // One sample at time t [s]: x the measured state, w_now = w(t),

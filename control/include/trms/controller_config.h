@@ -1,5 +1,5 @@
 // Controller files (YAML, data/controllers/default.yaml): the settings of the
-// adaptive RH-LQR (../shared/MODEL.md steps 1-8) and of the hover-LQR baseline.
+// adaptive RH-LQR (docs/model.md steps 1-8) and of the hover-LQR baseline.
 //
 //   type:        rh_lqr | lqr_hover
 //   delta:       0.01            # sample time [s], > 0
@@ -15,13 +15,13 @@
 //   rcond_min:   1e-9            # step 3: F is singular when its reciprocal condition number
 //                                # (1-norm, after equilibration) is below this, 0 <= rcond_min < 1
 //   c_hat_filter: 0.1            # optional, [s], default 0: time constant of a first-order
-//                                # low-pass on step 2's c^ (an extension: 0 is MODEL.md's
+//                                # low-pass on step 2's c^ (an extension: 0 is docs/model.md's
 //                                # algorithm exactly). c^ = (x - x^)/delta - f divides the
 //                                # measurement noise by delta; see rh_lqr.h
 //   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
 //     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi]
 //
-// R_min and R_max (MODEL.md step 1 [fix]). Steps 6 and 8 only ever multiply R
+// R_min and R_max (docs/model.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s
 // the scale factor (s = 1 at the start). R_min and R_max bound s, not the
 // entries or eigenvalues of R: R_min <= s <= R_max, so the shape of R (the
@@ -60,7 +60,7 @@ struct ControllerConfig {
   InputVector u_min = InputVector(-0.03, -0.01);  // [N m]
   InputVector u_max = InputVector(0.03, 0.01);    // [N m]
   double rcond_min = 1e-9;
-  double c_hat_filter = 0.0;  // [s]; 0: MODEL.md's unfiltered c^
+  double c_hat_filter = 0.0;  // [s]; 0: docs/model.md's unfiltered c^
 
   // Every domain condition of the file format above; `why` names the first
   // field that fails and its value.

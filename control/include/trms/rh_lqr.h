@@ -1,5 +1,5 @@
 // The adaptive receding-horizon LQR of the seed paper (section II.C), as fixed
-// in ../shared/MODEL.md, steps 1-8. Every sample t_k = k delta:
+// in docs/model.md, steps 1-8. Every sample t_k = k delta:
 //
 //  2. A = df/dx, B = df/du at (x, u^) by autodiff of the one model
 //     (trms::Linearize, d = 0: the controller does not know the disturbance);

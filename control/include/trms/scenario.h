@@ -3,12 +3,12 @@
 //
 //   name:       fig4                    # identifier (letters, digits, '_', '-', '.')
 //   duration:   60                      # [s], > 0
-//   x0:         [0, 0, 0, 0, 0, 0]      # initial plant state (6 numbers, MODEL.md's order,
+//   x0:         [0, 0, 0, 0, 0, 0]      # initial plant state (6 numbers, docs/model.md's order,
 //                                       # |alpha_v| < pi/2), or
 //                                       # `hover` (the plant's ComputeEquilibrium(p, 0, 0)) or
 //                                       # `rest` (RestState(p): rotors off, pitch on gravity)
 //   reference:  {alpha_v: SIGNAL, alpha_h: SIGNAL}   # w(t) [rad]          (signal.h)
-//   disturbance: {d_v: SIGNAL, d_h: SIGNAL}          # d(t) [N m], MODEL.md's d
+//   disturbance: {d_v: SIGNAL, d_h: SIGNAL}          # d(t) [N m], docs/model.md's d
 //   transient:  10                      # [s], metrics "after transient" start here; in [0, duration)
 //   noise:      {sigma: 0.001, seed: 1} # optional measurement noise added to the state the
 //                                       # controller sees: sigma a number (per channel

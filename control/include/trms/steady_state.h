@@ -1,4 +1,4 @@
-// The steady-state matrix of MODEL.md step 3 (paper eq. (6)-(7)),
+// The steady-state matrix of docs/model.md step 3 (paper eq. (6)-(7)),
 //
 //   F = [A B; C 0]  (8x8),   (x_s, u_s) = F^-1 (rhs_x; rhs_y),
 //

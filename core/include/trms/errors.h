@@ -1,4 +1,4 @@
-// The three kinds of error of ../shared/STYLE.md, kept apart:
+// The three kinds of error of the project's style, kept apart:
 //  1. broken invariants inside the code  -> TRMS_DEMAND (aborts with file:line);
 //  2. bad input from a user              -> trms::InputError (names file, line, field, value);
 //  3. expected numerical outcomes        -> status enums in result structs (not here).

@@ -1,4 +1,4 @@
-// Built-in identification experiments around the hover input (MODEL.md):
+// Built-in identification experiments around the hover input (docs/model.md):
 // piecewise-constant (zero-order hold) input sequences at a fixed dt, seed
 // reproducible, always inside the input bounds.
 #pragma once
@@ -29,7 +29,7 @@ struct ExcitationOptions {
   int num_frequencies = 12;   // multisine lines, log-spaced in [f_min, f_max]
   double prbs_hold = 0.5;     // PRBS minimum hold time [s]
   double step_hold = 5.0;     // step: time between level changes [s]
-  double u_min[kNu] = {-0.03, -0.01};  // input bounds [N m] (MODEL.md's U)
+  double u_min[kNu] = {-0.03, -0.01};  // input bounds [N m] (docs/model.md's U)
   double u_max[kNu] = {0.03, 0.01};
   bool IsValid(std::string* why) const;
 };

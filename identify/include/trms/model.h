@@ -1,4 +1,4 @@
-// The TRMS dynamics of ../shared/MODEL.md, written once.
+// The TRMS dynamics of docs/model.md, written once.
 //
 //   M(q) (ddalpha_v, ddalpha_h, domega_m, domega_t)^T = I(x, u, d) - N(q, qdot)
 //   xdot = (dalpha_v, dalpha_h, ddalpha_v, ddalpha_h, domega_m, domega_t)
@@ -41,7 +41,7 @@ const char* StateUnit(int i);  // rad, rad, rad/s, rad/s, rad/s, rad/s
 const char* InputName(int i);  // tau_m, tau_t
 const char* DisturbanceName(int i);  // d_v, d_h
 
-// The mass matrix M(q) of MODEL.md (it depends on the pitch only):
+// The mass matrix M(q) of docs/model.md (it depends on the pitch only):
 //   | a1    i12    0      a6 |   i12 = a2 sin(alpha_v) - a3 cos(alpha_v)
 //   | i12   i22    a7 c   0  |   i22 = a5 + a4 cos^2(alpha_v)
 //   | 0     a7 c   a7     0  |
@@ -83,7 +83,7 @@ struct TrmsModel {
     const Eigen::Matrix<T, 4, 4> M = MassMatrix(x[kAlphaV], p);
 
     // Coriolis/centrifugal and gravity terms N(q, qdot). c31 uses dalpha_h
-    // (MODEL.md [fix]).
+    // (docs/model.md [fix]).
     const T c12 = s * (p.a4 * dh * c + p.a7 * wm);
     const T c21 = T(-2) * p.a4 * s * c * dh - p.a7 * wm * s + (p.a2 * c + p.a3 * s) * dv;
     const T c31 = -p.a7 * dh * s;
@@ -133,7 +133,7 @@ bool EvaluateModel(const Parameters& p, const StateVector& x, const InputVector&
                    const DisturbanceVector& d, StateVector* xdot);
 
 // The model linearised at (x, u, d) by forward-mode autodiff (ceres::Jet) of
-// TrmsModel: f, A = df/dx, B = df/du. MODEL.md step 2.
+// TrmsModel: f, A = df/dx, B = df/du. docs/model.md step 2.
 struct Linearization {
   StateVector f;
   StateMatrix A;
@@ -145,7 +145,7 @@ Linearization Linearize(const Parameters& p, const StateVector& x, const InputVe
 
 // An equilibrium at fixed angles: x = (alpha_v, alpha_h, 0, 0, omega_m,
 // omega_t), u = (tau_m, tau_t) with f(x, u, 0) = 0, found by Newton's method on
-// the autodiff Jacobian of the model. The hover of MODEL.md is
+// the autodiff Jacobian of the model. The hover of docs/model.md is
 // ComputeEquilibrium(p, 0, 0).
 struct Equilibrium {
   StateVector x = StateVector::Zero();

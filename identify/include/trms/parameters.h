@@ -1,4 +1,4 @@
-// The TRMS parameter set: every constant of ../shared/MODEL.md's table, with
+// The TRMS parameter set: every constant of docs/model.md's table, with
 // its unit and valid domain, as one named struct usable with double and
 // ceres::Jet scalars.
 #pragma once
@@ -21,11 +21,11 @@ enum ParameterIndex : int {
   kNumParameters
 };
 
-// Static description of one parameter (MODEL.md's table).
+// Static description of one parameter (docs/model.md's table).
 struct ParameterInfo {
   const char* name;         // key in the parameter file
   const char* unit;         // SI unit
-  double nominal;           // Table I / MODEL.md value
+  double nominal;           // Table I / docs/model.md value
   double lower;             // valid domain [lower, upper] (or open, see below)
   double upper;
   bool lower_open;          // true: value must be > lower (strict)
@@ -41,7 +41,7 @@ int ParameterIndexOf(const std::string& name);
 
 // The parameter set, templated on the scalar so the one model can be evaluated
 // with double (simulation) and ceres::Jet (linearisation, fit).
-// Units: see ParameterTable(); comments give MODEL.md's meaning.
+// Units: see ParameterTable(); comments give docs/model.md's meaning.
 template <typename T>
 struct ParameterSet {
   T a1, a2, a3, a4, a5, a6, a7;  // lumped inertias [kg m^2]
@@ -87,7 +87,7 @@ struct ParameterSet {
 
 using Parameters = ParameterSet<double>;
 
-// MODEL.md's values (Table I with the fixes).
+// docs/model.md's values (Table I with the fixes).
 Parameters NominalParameters();
 
 // Checks every value against its domain and the cross-parameter conditions
