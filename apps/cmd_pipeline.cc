@@ -17,13 +17,13 @@
 #include <memory>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "trms/parallel.h"
 
 namespace trms::app {
 
@@ -128,8 +128,7 @@ int RunPipeline(const PipelineArgs& a) {
       tune_files.push_back(f);
     }
   }
-  const unsigned hw = std::thread::hardware_concurrency();
-  const int nthreads = a.threads > 0 ? a.threads : static_cast<int>(hw > 0 ? hw : 1);
+  const int nthreads = ResolveThreads(a.threads);
   const std::string threads = " --threads " + std::to_string(nthreads);
   const std::string plots = a.no_plots ? "" : " --plots " + Quote(out + "/identify/plots");
   MakeDirectories(out + "/identify");

@@ -1,16 +1,14 @@
 #include "trms/cmaes.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <numeric>
 #include <sstream>
-#include <thread>
 
 #include <Eigen/Eigenvalues>
 
 #include "trms/errors.h"
+#include "trms/parallel.h"
 
 namespace trms {
 
@@ -438,33 +436,8 @@ double Cmaes::condition() const {
 
 std::vector<double> EvaluateParallel(const std::vector<Eigen::VectorXd>& xs,
                                      const CmaesObjective& f, int threads) {
-  const size_t count = xs.size();
-  std::vector<double> costs(count, std::numeric_limits<double>::quiet_NaN());
-  if (count == 0) return costs;
-  if (threads <= 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  const size_t workers = std::min(count, static_cast<size_t>(threads));
-  std::vector<std::exception_ptr> errors(count);
-  std::atomic<size_t> next{0};
-  auto work = [&]() {
-    for (size_t i = next.fetch_add(1); i < count; i = next.fetch_add(1)) {
-      try {
-        costs[i] = f(xs[i], i);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
-  };
-  if (workers == 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(workers - 1);
-    for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
-  }
-  for (const auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  std::vector<double> costs(xs.size(), std::numeric_limits<double>::quiet_NaN());
+  ParallelFor(xs.size(), threads, [&](size_t i) { costs[i] = f(xs[i], i); });
   return costs;
 }
 

@@ -21,6 +21,7 @@
 
 #include "trms/cmaes.h"
 #include "trms/errors.h"
+#include "trms/parallel.h"
 
 namespace trms {
 namespace {
@@ -428,7 +429,53 @@ TEST(CmaesTest, EvaluateParallelPlacesResultsByIndexAndRethrowsTheFirstError) {
   } catch (const std::runtime_error& e) {
     EXPECT_EQ(std::string(e.what()), "boom 7");
   }
-  for (int n : calls) EXPECT_EQ(n, 1);  // every point evaluated exactly once
+  // ParallelFor's semantics: every index below the first failure ran exactly
+  // once (so the rethrown error is the serial loop's); none ran twice.
+  for (size_t i = 0; i <= 7; ++i) EXPECT_EQ(calls[i], 1) << i;
+  for (int n : calls) EXPECT_LE(n, 1);
+  // The same error whatever the thread count.
+  for (int threads : {1, 3, 8}) {
+    std::fill(calls.begin(), calls.end(), 0);
+    try {
+      EvaluateParallel(xs, failing, threads);
+      FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_EQ(std::string(e.what()), "boom 7") << threads;
+    }
+  }
+}
+
+TEST(ParallelForTest, ResolvesZeroToAllCoresAndRunsEveryIndexOnce) {
+  EXPECT_EQ(ResolveThreads(3), 3);
+  EXPECT_GE(ResolveThreads(0), 1);
+  EXPECT_EQ(ResolveThreads(0), ResolveThreads(-1));
+  for (int threads : {0, 1, 2, 5}) {
+    std::vector<int> hits(101, 0);
+    ParallelFor(hits.size(), threads, [&](size_t i) { ++hits[i]; });
+    for (size_t i = 0; i < hits.size(); ++i) EXPECT_EQ(hits[i], 1) << i << " " << threads;
+  }
+  bool called = false;
+  ParallelFor(0, 4, [&](size_t) { called = true; });
+  EXPECT_FALSE(called);
+}
+
+TEST(ParallelForTest, StopsAfterAFailureAndRethrowsTheLowestIndex) {
+  for (int threads : {1, 2, 4}) {
+    std::vector<int> hits(64, 0);
+    try {
+      ParallelFor(hits.size(), threads, [&](size_t i) {
+        ++hits[i];
+        if (i == 5 || i == 6 || i == 40) throw std::out_of_range(std::to_string(i));
+      });
+      FAIL() << "no exception";
+    } catch (const std::out_of_range& e) {
+      EXPECT_EQ(std::string(e.what()), "5") << threads;
+    }
+    for (size_t i = 0; i <= 5; ++i) EXPECT_EQ(hits[i], 1) << i;
+    if (threads == 1) {  // serial: nothing after the failure
+      for (size_t i = 6; i < hits.size(); ++i) EXPECT_EQ(hits[i], 0) << i;
+    }
+  }
 }
 
 // --- bad input ---------------------------------------------------------------

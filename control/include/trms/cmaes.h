@@ -260,11 +260,12 @@ class Cmaes {
 // generation (which a caller may use, e.g. to pick a per-candidate workspace).
 using CmaesObjective = std::function<double(const Eigen::VectorXd& x, size_t index)>;
 
-// Evaluates f on every xs[i] with `threads` std::threads (<= 0: all hardware
-// threads; never more threads than points) and returns the costs by index, so
-// the result does not depend on the thread count or scheduling. f must be safe
-// to call concurrently. If some calls throw, all points are still evaluated
-// and the exception of the lowest index is rethrown.
+// Evaluates f on every xs[i] by ParallelFor (parallel.h: `threads` threads,
+// <= 0: all cores, never more threads than points) and returns the costs by
+// index, so the result does not depend on the thread count or scheduling. f
+// must be safe to call concurrently. If some calls throw, no further point is
+// started and, after all threads have joined, the exception of the lowest
+// index is rethrown (ParallelFor's semantics).
 std::vector<double> EvaluateParallel(const std::vector<Eigen::VectorXd>& xs,
                                      const CmaesObjective& f, int threads);
 

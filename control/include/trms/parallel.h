@@ -1,54 +1,33 @@
-// A minimal deterministic parallel loop: fn(i) for i in [0, n) on `threads`
-// threads (0: all cores), each index exactly once; results are placed by
-// index by the caller, so the outcome does not depend on the thread count.
+// The one deterministic parallel loop of trms (validation's closed-loop runs,
+// tuning's candidate evaluations through EvaluateParallel in cmaes.h).
+//
+// ParallelFor(n, threads, fn) calls fn(i) for i in [0, n), each index at most
+// once, on ResolveThreads(threads) threads (never more than n; the calling
+// thread is one of them). Indices are handed out in increasing order; results
+// are placed by index by the caller, so the outcome does not depend on the
+// thread count or the scheduling.
+//
+// Errors: once some fn(i) has thrown, no further index is started (the ones
+// already running finish). After every worker has joined, the exception of the
+// lowest index that threw is rethrown. Because indices are handed out in
+// order, every index below a throwing one has been run, so which exception
+// comes out is deterministic too (the same as the serial loop's), whatever
+// the thread count.
+//
 // std::thread rather than OpenMP/TBB: the loops are coarse (one closed-loop
 // run per index) and this keeps the dependency list to the standard library.
 #pragma once
 
-#include <atomic>
-#include <exception>
+#include <cstddef>
 #include <functional>
-#include <mutex>
-#include <thread>
-#include <vector>
 
 namespace trms {
 
-inline int ResolveThreads(int threads) {
-  if (threads > 0) return threads;
-  const unsigned hw = std::thread::hardware_concurrency();
-  return hw > 0 ? static_cast<int>(hw) : 1;
-}
+// The number of threads to use for a requested count: `threads` itself when
+// > 0, else ("0: all cores") the hardware's thread count (at least 1). The one
+// place where "0 = all cores" is decided.
+int ResolveThreads(int threads);
 
-// Runs fn(i) for every i; the first exception thrown by any fn is rethrown
-// after all threads have stopped.
-inline void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& fn) {
-  const int nt = std::min<int>(ResolveThreads(threads), static_cast<int>(std::max<size_t>(n, 1)));
-  if (nt <= 1) {
-    for (size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&]() {
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= n) return;
-      try {
-        fn(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next.store(n);
-        return;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
-}
+void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& fn);
 
 }  // namespace trms
