@@ -790,67 +790,16 @@ std::unique_ptr<CompressedProblem> CompressProblem(
   return out;
 }
 
-}  // namespace
 
-FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
-                        const ParameterSpec& spec, const FitOptions& o) {
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError("identify: " + why);
-  FitResult res;
-  res.start = start;
-  res.estimate = start;
-  res.spec = spec;
-  const auto start_problems = ValidateParameters(start);
-  if (!start_problems.empty()) throw InputError("starting parameters: " + start_problems.front());
-  CheckStartInBounds(start, spec, "starting parameters");
-  if (spec.free[kEpsF]) throw InputError("identify: eps_f is a model setting; it is never fitted");
-  res.free = spec.FreeIndices();
-  const int nf = static_cast<int>(res.free.size());
-  if (nf == 0) throw InputError("identify: no free parameter (check --free / --fix)");
-
-  std::vector<PreparedLog> prepared = PrepareLogs(logs, spec, o, &res.warnings);
-
-  // Scaling: p = scale exp(theta) (positive domain, positive start) or
-  // p = scale theta (signed or starting at 0); theta = 0 resp. +-1 at the start.
-  const ThetaLayout layout = MakeLayout(res.free, start);
+// The least-squares problem of one fit: the prepared logs (with their segment
+// states, Ceres parameter blocks), the theta block, and which residual block
+// belongs to which log, segment and state blocks.
+struct FitProblem {
+  std::vector<PreparedLog> logs;
+  ThetaLayout layout;
   std::array<double, kNumParameters> theta{};  // the first layout.size entries are the block
-  for (int i = 0; i < kNumParameters; ++i) {
-    const double nominal = ParameterTable()[i].nominal;
-    res.log_scale[i] = spec.lower[i] >= 0 && start[i] > 0;
-    res.scale[i] = res.log_scale[i]            ? start[i]
-                   : std::abs(start[i]) > 0    ? std::abs(start[i])
-                   : std::abs(nominal) > 0     ? std::abs(nominal)
-                                               : 1.0;
-    if (layout.slot[i] >= 0) theta[layout.slot[i]] = res.log_scale[i] ? 0.0 : start[i] / res.scale[i];
-  }
-  auto to_theta = [&](int i, double p) {
-    return res.log_scale[i] ? std::log(p / res.scale[i]) : p / res.scale[i];
-  };
-
-  // Counting: residuals and degrees of freedom.
-  long m_meas = 0;
-  for (PreparedLog& pl : prepared) {
-    int nch = 0;
-    for (int c = 0; c < kNx; ++c) nch += pl.channels[c] ? 1 : 0;
-    m_meas += static_cast<long>(pl.log->size()) * nch;
-  }
-  res.dof = m_meas - nf - kNx * static_cast<long>(prepared.size());
-  if (res.dof <= 0) {
-    throw InputError("identify: " + std::to_string(m_meas) + " measurements for " +
-                     std::to_string(nf) + " parameters and " +
-                     std::to_string(kNx * prepared.size()) +
-                     " initial states: too little data (give longer logs or fix parameters)");
-  }
-
-  // The problem, built for a loss (a robust fit is solved twice, see below).
-  for (PreparedLog& pl : prepared) {
-    const std::vector<StateVector> guess = GuessStates(*pl.log, start);
-    pl.states.resize(kNx * pl.NumSegments());
-    for (size_t j = 0; j < pl.NumSegments(); ++j) {
-      for (int i = 0; i < kNx; ++i) pl.State(j)[i] = guess[pl.bounds[j]](i);
-    }
-  }
-  std::unique_ptr<ceres::Problem> problem_ptr;
+  long measurements = 0;
+  std::unique_ptr<ceres::Problem> problem;
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering;
   std::vector<double*> blocks_in_order;
   std::vector<ceres::ResidualBlockId> residual_ids;
@@ -858,62 +807,136 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   std::vector<int> residual_first_state;  // index of s_j among the state blocks
   std::vector<bool> residual_has_next;
   int num_states = 0;
-  auto build = [&](const FitOptions& stage) {
-    problem_ptr = std::make_unique<ceres::Problem>();
-    ceres::Problem& problem = *problem_ptr;
-    problem.AddParameterBlock(theta.data(), layout.size);
-    if (!layout.constant_slots.empty()) {
-      problem.SetManifold(theta.data(), new ceres::SubsetManifold(layout.size, layout.constant_slots));
-    }
-    for (int i : res.free) {
-      const int k = layout.slot[i];
-      double lo = spec.lower[i];
-      if (res.log_scale[i]) {
-        // exp(theta) > 0 keeps the domain's bound 0 by construction; the floor
-        // 1e-12 x start keeps exp from underflowing to 0 (the analysis divides
-        // by p) for a parameter the data push towards 0.
-        problem.SetParameterLowerBound(theta.data(), k,
-                                       std::max(lo > 0 ? to_theta(i, lo) : -kInf, std::log(1e-12)));
-      } else {
-        if (spec.lower_open[i]) lo += 1e-6 * res.scale[i];
-        if (std::isfinite(lo)) problem.SetParameterLowerBound(theta.data(), k, to_theta(i, lo));
-      }
-      if (std::isfinite(spec.upper[i])) {
-        problem.SetParameterUpperBound(theta.data(), k, to_theta(i, spec.upper[i]));
-      }
-    }
-    ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    ordering->AddElementToGroup(theta.data(), 1);
-    blocks_in_order = {theta.data()};
-    residual_ids.clear();
-    residual_log.clear();
-    residual_segment.clear();
-    residual_first_state.clear();
-    residual_has_next.clear();
-    num_states = 0;
-    for (size_t l = 0; l < prepared.size(); ++l) {
-      PreparedLog& pl = prepared[l];
-      const int first_state_of_log = num_states;
-      num_states += static_cast<int>(pl.NumSegments());
-      for (size_t j = 0; j < pl.NumSegments(); ++j) {
-        problem.AddParameterBlock(pl.State(j), kNx);
-        ordering->AddElementToGroup(pl.State(j), j % 2 == 0 ? 0 : 1);
-        blocks_in_order.push_back(pl.State(j));
-      }
-      for (size_t j = 0; j < pl.NumSegments(); ++j) {
-        const SegmentData data = MakeSegment(pl, j, stage, res.scale, res.log_scale, layout);
-        std::vector<double*> blocks = {pl.State(j), theta.data()};
-        if (data.continuity) blocks.push_back(pl.State(j + 1));
-        residual_ids.push_back(
-            problem.AddResidualBlock(new ShootingSegmentCost(data), nullptr, blocks));
-        residual_log.push_back(static_cast<int>(l));
-        residual_segment.push_back(static_cast<int>(j));
-        residual_first_state.push_back(first_state_of_log + static_cast<int>(j));
-        residual_has_next.push_back(data.continuity);
-      }
-    }
-  };
+};
 
+double ToTheta(const FitResult& res, int i, double p) {
+  return res.log_scale[i] ? std::log(p / res.scale[i]) : p / res.scale[i];
+}
+
+// Problem setup: checks the input (throws InputError), prepares the logs,
+// chooses the scaling of every parameter, counts the degrees of freedom and
+// guesses the segment states. Fills the input half of *res (start, spec,
+// free, scale, log_scale, dof, warnings).
+FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
+                    const ParameterSpec& spec, const FitOptions& o, FitResult* res) {
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError("identify: " + why);
+  res->start = start;
+  res->estimate = start;
+  res->spec = spec;
+  const auto start_problems = ValidateParameters(start);
+  if (!start_problems.empty()) throw InputError("starting parameters: " + start_problems.front());
+  CheckStartInBounds(start, spec, "starting parameters");
+  if (spec.free[kEpsF]) throw InputError("identify: eps_f is a model setting; it is never fitted");
+  res->free = spec.FreeIndices();
+  const int nf = static_cast<int>(res->free.size());
+  if (nf == 0) throw InputError("identify: no free parameter (check --free / --fix)");
+
+  FitProblem fp;
+  fp.logs = PrepareLogs(logs, spec, o, &res->warnings);
+
+  // Scaling: p = scale exp(theta) (positive domain, positive start) or
+  // p = scale theta (signed or starting at 0); theta = 0 resp. +-1 at the start.
+  fp.layout = MakeLayout(res->free, start);
+  for (int i = 0; i < kNumParameters; ++i) {
+    const double nominal = ParameterTable()[i].nominal;
+    res->log_scale[i] = spec.lower[i] >= 0 && start[i] > 0;
+    res->scale[i] = res->log_scale[i]         ? start[i]
+                    : std::abs(start[i]) > 0  ? std::abs(start[i])
+                    : std::abs(nominal) > 0   ? std::abs(nominal)
+                                              : 1.0;
+    if (fp.layout.slot[i] >= 0) {
+      fp.theta[fp.layout.slot[i]] = res->log_scale[i] ? 0.0 : start[i] / res->scale[i];
+    }
+  }
+
+  // Counting: residuals and degrees of freedom.
+  for (const PreparedLog& pl : fp.logs) {
+    int nch = 0;
+    for (int c = 0; c < kNx; ++c) nch += pl.channels[c] ? 1 : 0;
+    fp.measurements += static_cast<long>(pl.log->size()) * nch;
+  }
+  res->dof = fp.measurements - nf - kNx * static_cast<long>(fp.logs.size());
+  if (res->dof <= 0) {
+    throw InputError("identify: " + std::to_string(fp.measurements) + " measurements for " +
+                     std::to_string(nf) + " parameters and " +
+                     std::to_string(kNx * fp.logs.size()) +
+                     " initial states: too little data (give longer logs or fix parameters)");
+  }
+
+  // The starting segment states.
+  for (PreparedLog& pl : fp.logs) {
+    const std::vector<StateVector> guess = GuessStates(*pl.log, start);
+    pl.states.resize(kNx * pl.NumSegments());
+    for (size_t j = 0; j < pl.NumSegments(); ++j) {
+      for (int i = 0; i < kNx; ++i) pl.State(j)[i] = guess[pl.bounds[j]](i);
+    }
+  }
+  return fp;
+}
+
+// (Re)builds the Ceres problem of *fp for one stage's loss (a robust fit is
+// solved twice, see SolveFit), from the current theta and segment states.
+void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitResult& res,
+                  FitProblem* fp) {
+  fp->problem = std::make_unique<ceres::Problem>();
+  ceres::Problem& problem = *fp->problem;
+  const ThetaLayout& layout = fp->layout;
+  double* theta = fp->theta.data();
+  problem.AddParameterBlock(theta, layout.size);
+  if (!layout.constant_slots.empty()) {
+    problem.SetManifold(theta, new ceres::SubsetManifold(layout.size, layout.constant_slots));
+  }
+  for (int i : res.free) {
+    const int k = layout.slot[i];
+    double lo = spec.lower[i];
+    if (res.log_scale[i]) {
+      // exp(theta) > 0 keeps the domain's bound 0 by construction; the floor
+      // 1e-12 x start keeps exp from underflowing to 0 (the analysis divides
+      // by p) for a parameter the data push towards 0.
+      problem.SetParameterLowerBound(theta, k,
+                                     std::max(lo > 0 ? ToTheta(res, i, lo) : -kInf, std::log(1e-12)));
+    } else {
+      if (spec.lower_open[i]) lo += 1e-6 * res.scale[i];
+      if (std::isfinite(lo)) problem.SetParameterLowerBound(theta, k, ToTheta(res, i, lo));
+    }
+    if (std::isfinite(spec.upper[i])) {
+      problem.SetParameterUpperBound(theta, k, ToTheta(res, i, spec.upper[i]));
+    }
+  }
+  fp->ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  fp->ordering->AddElementToGroup(theta, 1);
+  fp->blocks_in_order = {theta};
+  fp->residual_ids.clear();
+  fp->residual_log.clear();
+  fp->residual_segment.clear();
+  fp->residual_first_state.clear();
+  fp->residual_has_next.clear();
+  fp->num_states = 0;
+  for (size_t l = 0; l < fp->logs.size(); ++l) {
+    PreparedLog& pl = fp->logs[l];
+    const int first_state_of_log = fp->num_states;
+    fp->num_states += static_cast<int>(pl.NumSegments());
+    for (size_t j = 0; j < pl.NumSegments(); ++j) {
+      problem.AddParameterBlock(pl.State(j), kNx);
+      fp->ordering->AddElementToGroup(pl.State(j), j % 2 == 0 ? 0 : 1);
+      fp->blocks_in_order.push_back(pl.State(j));
+    }
+    for (size_t j = 0; j < pl.NumSegments(); ++j) {
+      const SegmentData data = MakeSegment(pl, j, stage, res.scale, res.log_scale, layout);
+      std::vector<double*> blocks = {pl.State(j), theta};
+      if (data.continuity) blocks.push_back(pl.State(j + 1));
+      fp->residual_ids.push_back(
+          problem.AddResidualBlock(new ShootingSegmentCost(data), nullptr, blocks));
+      fp->residual_log.push_back(static_cast<int>(l));
+      fp->residual_segment.push_back(static_cast<int>(j));
+      fp->residual_first_state.push_back(first_state_of_log + static_cast<int>(j));
+      fp->residual_has_next.push_back(data.continuity);
+    }
+  }
+}
+
+ceres::Solver::Options SolverOptions(const FitOptions& o) {
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -940,6 +963,14 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   so.line_search_interpolation_type = ceres::BISECTION;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
+  return so;
+}
+
+// Solve: Levenberg-Marquardt in one or two stages. Fills res->solver; returns
+// the last stage's summary.
+ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, FitProblem* fp,
+                                FitResult* res) {
+  ceres::Solver::Options so = SolverOptions(o);
   // A robust loss flattens the cost of the large residuals of a poor start,
   // where the iterations then stall: the first stage fits by least squares,
   // the second with the loss from there.
@@ -954,13 +985,13 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   int iterations = 0;
   double initial_cost = 0, seconds = 0;
   for (size_t k = 0; k < stages.size(); ++k) {
-    build(stages[k]);
-    so.linear_solver_ordering = ordering;
+    BuildProblem(spec, stages[k], *res, fp);
+    so.linear_solver_ordering = fp->ordering;
     so.max_num_iterations = std::max(1, o.max_iterations - iterations);
     FitCallback callback(o.progress, o.stagnation_cost_change, o.stagnation_iterations,
-                         0.05 * static_cast<double>(m_meas));
+                         0.05 * static_cast<double>(fp->measurements));
     so.callbacks = {&callback};
-    ceres::Solve(so, problem_ptr.get(), &summary);
+    ceres::Solve(so, fp->problem.get(), &summary);
     so.callbacks.clear();
     iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     seconds += summary.total_time_in_seconds;
@@ -970,31 +1001,34 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
                            summary.termination_type == ceres::USER_SUCCESS;
     if (!converged) break;
   }
-  ceres::Problem& problem = *problem_ptr;
 
-  res.solver.iterations = iterations;
-  res.solver.termination = ceres::TerminationTypeToString(summary.termination_type);
-  res.solver.message = stopped_statistically
-                           ? "statistically converged: the cost fell by less than " +
-                                 Fmt(o.stagnation_cost_change) + " in " +
-                                 std::to_string(o.stagnation_iterations) +
-                                 " successive iterations at the noise level"
-                           : summary.message;
-  res.solver.seconds = seconds;
-  res.solver.initial_cost = initial_cost;
-  res.solver.final_cost = summary.final_cost;
-  res.solver.num_residuals = summary.num_residuals;
-  res.solver.num_parameter_blocks = summary.num_parameter_blocks;
-  res.solver.num_parameters = summary.num_effective_parameters;
-  res.solver.linear_solver = ceres::LinearSolverTypeToString(summary.linear_solver_type_used);
+  res->solver.iterations = iterations;
+  res->solver.termination = ceres::TerminationTypeToString(summary.termination_type);
+  res->solver.message = stopped_statistically
+                            ? "statistically converged: the cost fell by less than " +
+                                  Fmt(o.stagnation_cost_change) + " in " +
+                                  std::to_string(o.stagnation_iterations) +
+                                  " successive iterations at the noise level"
+                            : summary.message;
+  res->solver.seconds = seconds;
+  res->solver.initial_cost = initial_cost;
+  res->solver.final_cost = summary.final_cost;
+  res->solver.num_residuals = summary.num_residuals;
+  res->solver.num_parameter_blocks = summary.num_parameter_blocks;
+  res->solver.num_parameters = summary.num_effective_parameters;
+  res->solver.linear_solver = ceres::LinearSolverTypeToString(summary.linear_solver_type_used);
+  return summary;
+}
 
+// The estimate and every log's segment states from the solved problem.
+void CollectEstimate(const ParameterSpec& spec, FitProblem* fp, FitResult* res) {
   for (int i = 0; i < kNumParameters; ++i) {
-    const double t = layout.slot[i] >= 0 ? theta[layout.slot[i]] : 0.0;
-    res.estimate[i] = !spec.free[i]       ? start[i]  // exactly, not scale * (start / scale)
-                      : res.log_scale[i] ? res.scale[i] * std::exp(t)
-                                         : res.scale[i] * t;
+    const double t = fp->layout.slot[i] >= 0 ? fp->theta[fp->layout.slot[i]] : 0.0;
+    res->estimate[i] = !spec.free[i]       ? res->start[i]  // exactly, not scale * (start / scale)
+                       : res->log_scale[i] ? res->scale[i] * std::exp(t)
+                                           : res->scale[i] * t;
   }
-  for (PreparedLog& pl : prepared) {
+  for (PreparedLog& pl : fp->logs) {
     LogEstimate le;
     le.name = pl.name;
     le.channels = pl.channels;
@@ -1007,208 +1041,225 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
       le.segment_states.push_back(s);
     }
     le.x0 = le.segment_states.front();
-    res.logs.push_back(le);
+    res->logs.push_back(le);
   }
+}
 
+// The status from the solver's termination and the estimate's domain; false
+// when the fit ends there (no analysis of a failed fit).
+bool SetSolverStatus(const ceres::Solver::Summary& summary, const FitOptions& o, FitResult* res) {
   switch (summary.termination_type) {
     case ceres::CONVERGENCE:
     case ceres::USER_SUCCESS:
-      res.status = FitStatus::kConverged;
+      res->status = FitStatus::kConverged;
       break;
     case ceres::NO_CONVERGENCE:
-      res.status = FitStatus::kIterationLimit;
-      res.message = "the fit reached the iteration limit (" + std::to_string(o.max_iterations) +
-                    ") before converging: raise --max-iterations, or start closer (" +
-                    summary.message + ")";
+      res->status = FitStatus::kIterationLimit;
+      res->message = "the fit reached the iteration limit (" + std::to_string(o.max_iterations) +
+                     ") before converging: raise --max-iterations, or start closer (" +
+                     summary.message + ")";
       break;  // analysed below, to tell whether it crept along a flat direction
     default:
-      res.status = FitStatus::kFailed;
-      res.message = "the fit failed: " + summary.message;
+      res->status = FitStatus::kFailed;
+      res->message = "the fit failed: " + summary.message;
       if (summary.iterations.size() <= 1) {
-        res.message += " (the model could not be integrated along the logs from the start: the "
-                       "starting parameters or states leave the model's domain)";
+        res->message += " (the model could not be integrated along the logs from the start: the "
+                        "starting parameters or states leave the model's domain)";
       }
-      return res;
+      return false;
   }
-  const auto problems = ValidateParameters(res.estimate);
+  const auto problems = ValidateParameters(res->estimate);
   if (!problems.empty()) {
-    if (res.ok()) {
-      res.status = FitStatus::kFailed;
-      res.message = "the fitted parameters leave the physical domain: " + problems.front();
+    if (res->ok()) {
+      res->status = FitStatus::kFailed;
+      res->message = "the fitted parameters leave the physical domain: " + problems.front();
     }
-    return res;
+    return false;
   }
+  return true;
+}
 
-  // --- Analysis at the optimum -------------------------------------------
-  const auto analysis_start = std::chrono::steady_clock::now();
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = blocks_in_order;
-  eo.residual_blocks = residual_ids;
-  eo.num_threads = o.num_threads;
-  double cost = 0;
-  std::vector<double> residuals;
-  ceres::CRSMatrix jac;
-  if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
-    res.status = FitStatus::kFailed;
-    res.message = "the model could not be evaluated at the fitted parameters";
-    return res;
-  }
-  res.residual_variance = 2 * cost / static_cast<double>(res.dof);
-  const double s = std::sqrt(res.residual_variance);
-
-  // Residual statistics per log: RMS per channel and continuity defects.
-  {
-    std::vector<std::array<double, kNx>> sum2(prepared.size());
-    std::vector<std::array<long, kNx>> count(prepared.size());
-    for (auto& a : sum2) a.fill(0);
-    for (auto& a : count) a.fill(0);
-    size_t row = 0;
-    for (size_t b = 0; b < residual_ids.size(); ++b) {
-      const int l = residual_log[b];
-      const PreparedLog& pl = prepared[l];
-      const SegmentData d = MakeSegment(pl, residual_segment[b], o, res.scale, res.log_scale, layout);
-      for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
-        for (int c = 0; c < d.num_channels; ++c) {
-          const int ch = d.channels[c];
-          const double r = residuals[row++] * pl.sigma[ch];
-          sum2[l][ch] += r * r;
-          ++count[l][ch];
-        }
-      }
-      if (d.continuity) {
-        for (int i = 0; i < kNx; ++i) {
-          const double defect = std::abs(residuals[row++]) * o.continuity_sigma_ratio;
-          res.logs[l].max_continuity_defect = std::max(res.logs[l].max_continuity_defect, defect);
-        }
+// Residual statistics per log: RMS per channel (in the channel's unit) and the
+// largest continuity defect.
+void ResidualStatistics(const FitProblem& fp, const std::vector<double>& residuals,
+                        const FitOptions& o, FitResult* res) {
+  std::vector<std::array<double, kNx>> sum2(fp.logs.size());
+  std::vector<std::array<long, kNx>> count(fp.logs.size());
+  for (auto& a : sum2) a.fill(0);
+  for (auto& a : count) a.fill(0);
+  size_t row = 0;
+  for (size_t b = 0; b < fp.residual_ids.size(); ++b) {
+    const int l = fp.residual_log[b];
+    const PreparedLog& pl = fp.logs[l];
+    const SegmentData d =
+        MakeSegment(pl, fp.residual_segment[b], o, res->scale, res->log_scale, fp.layout);
+    for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
+      for (int c = 0; c < d.num_channels; ++c) {
+        const int ch = d.channels[c];
+        const double r = residuals[row++] * pl.sigma[ch];
+        sum2[l][ch] += r * r;
+        ++count[l][ch];
       }
     }
-    for (size_t l = 0; l < prepared.size(); ++l) {
-      for (int c = 0; c < kNx; ++c) {
-        res.logs[l].residual_rms[c] =
-            count[l][c] ? std::sqrt(sum2[l][c] / static_cast<double>(count[l][c])) : 0.0;
+    if (d.continuity) {
+      for (int i = 0; i < kNx; ++i) {
+        const double defect = std::abs(residuals[row++]) * o.continuity_sigma_ratio;
+        res->logs[l].max_continuity_defect = std::max(res->logs[l].max_continuity_defect, defect);
       }
     }
   }
-
-  // Identifiability: eigen-decomposition of the reduced information matrix.
-  // The analysis works in the linear relative coordinates u_i = p_i / scale_i
-  // of every parameter, whatever the fit's own coordinates: for a log-scaled
-  // parameter dr/du = (dr/dtheta) scale_i / p_i (exact, no cancellation). In
-  // theta a parameter that tends to 0 would lose its sensitivity
-  // (dr/dtheta = p dr/dp -> 0) and with it the uncertainty it induces in the
-  // others; in u it keeps dr/dp.
-  for (int e = 0; e < static_cast<int>(jac.values.size()); ++e) {
-    const int c = jac.cols[e];
-    if (c < nf && res.log_scale[res.free[c]]) {
-      const int i = res.free[c];
-      jac.values[e] *= res.scale[i] / res.estimate[i];
+  for (size_t l = 0; l < fp.logs.size(); ++l) {
+    for (int c = 0; c < kNx; ++c) {
+      res->logs[l].residual_rms[c] =
+          count[l][c] ? std::sqrt(sum2[l][c] / static_cast<double>(count[l][c])) : 0.0;
     }
   }
-  const Analysis analysis = ReducedInformation(jac, nf);
+}
+
+// What the identifiability analysis found: the flagged parameters and the
+// singular value below which a direction is null.
+struct Identifiability {
+  std::set<int> flagged;
+  double s_null = 0;
+};
+
+// Identifiability: eigen-decomposition of the reduced information matrix.
+// The analysis works in the linear relative coordinates u_i = p_i / scale_i
+// of every parameter, whatever the fit's own coordinates: for a log-scaled
+// parameter dr/du = (dr/dtheta) scale_i / p_i (exact, no cancellation). In
+// theta a parameter that tends to 0 would lose its sensitivity
+// (dr/dtheta = p dr/dp -> 0) and with it the uncertainty it induces in the
+// others; in u it keeps dr/dp. Rescales *jac's parameter columns to u; fills
+// the singular values and vectors, null directions, relative standard errors
+// and the unidentifiable parameters of *res.
+Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& o,
+                                       FitResult* res) {
+  const int nf = static_cast<int>(res->free.size());
+  const double s = std::sqrt(res->residual_variance);
+  for (int e = 0; e < static_cast<int>(jac->values.size()); ++e) {
+    const int c = jac->cols[e];
+    if (c < nf && res->log_scale[res->free[c]]) {
+      const int i = res->free[c];
+      jac->values[e] *= res->scale[i] / res->estimate[i];
+    }
+  }
+  const Analysis analysis = ReducedInformation(*jac, nf);
   if (analysis.ridge) {
-    res.warnings.push_back("some segment states are not determined by the data (the reduced "
-                           "information needed a ridge); check the measured channels");
+    res->warnings.push_back("some segment states are not determined by the data (the reduced "
+                            "information needed a ridge); check the measured channels");
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(analysis.F);
   // Descending order.
-  res.singular_values.resize(nf);
-  res.singular_vectors.resize(nf, nf);
+  res->singular_values.resize(nf);
+  res->singular_vectors.resize(nf, nf);
   for (int k = 0; k < nf; ++k) {
     const int src = nf - 1 - k;
-    res.singular_values(k) = std::sqrt(std::max(eig.eigenvalues()(src), 0.0));
-    res.singular_vectors.col(k) = eig.eigenvectors().col(src);
+    res->singular_values(k) = std::sqrt(std::max(eig.eigenvalues()(src), 0.0));
+    res->singular_vectors.col(k) = eig.eigenvectors().col(src);
   }
-  const double smax = res.singular_values(0);
-  const double s_null = o.rank_tolerance * smax;
-  std::set<int> flagged, suggested;
+  Identifiability id;
+  const double smax = res->singular_values(0);
+  id.s_null = o.rank_tolerance * smax;
+  std::set<int> suggested;
   for (int k = nf - 1; k >= 0; --k) {  // weakest direction first
-    const double sv = res.singular_values(k);
-    const double rel = sv > s_null ? s / sv : kInf;
-    if (!(sv <= s_null || rel > o.identifiability_threshold)) continue;
+    const double sv = res->singular_values(k);
+    const double rel = sv > id.s_null ? s / sv : kInf;
+    if (!(sv <= id.s_null || rel > o.identifiability_threshold)) continue;
     NullDirection nd;
     nd.singular_value = sv;
     nd.relative_std = rel;
-    const Eigen::VectorXd v = res.singular_vectors.col(k);
+    const Eigen::VectorXd v = res->singular_vectors.col(k);
     const double vmax = v.cwiseAbs().maxCoeff();
     std::vector<int> order(nf);
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(v(a)) > std::abs(v(b)); });
     for (int q : order) {
       if (std::abs(v(q)) < 0.5 * vmax) break;
-      nd.dominant.emplace_back(res.free[q], v(q));
-      flagged.insert(res.free[q]);
-      if (nd.suggest_fix < 0 && !suggested.count(res.free[q])) nd.suggest_fix = res.free[q];
+      nd.dominant.emplace_back(res->free[q], v(q));
+      id.flagged.insert(res->free[q]);
+      if (nd.suggest_fix < 0 && !suggested.count(res->free[q])) nd.suggest_fix = res->free[q];
     }
     if (nd.suggest_fix < 0) nd.suggest_fix = nd.dominant.front().first;
     suggested.insert(nd.suggest_fix);
-    res.null_directions.push_back(nd);
+    res->null_directions.push_back(nd);
   }
-  res.relative_std_error.assign(nf, 0.0);
+  res->relative_std_error.assign(nf, 0.0);
   for (int q = 0; q < nf; ++q) {
     double acc = 0;
     for (int k = 0; k < nf; ++k) {
-      const double sv = res.singular_values(k);
-      const double vq = res.singular_vectors(q, k);
-      if (sv > s_null) {
+      const double sv = res->singular_values(k);
+      const double vq = res->singular_vectors(q, k);
+      if (sv > id.s_null) {
         acc += vq * vq / (sv * sv);
       } else if (std::abs(vq) > 1e-6) {
         acc = kInf;
         break;
       }
     }
-    res.relative_std_error[q] = s * std::sqrt(acc);
-    if (!(res.relative_std_error[q] <= o.identifiability_threshold)) flagged.insert(res.free[q]);
+    res->relative_std_error[q] = s * std::sqrt(acc);
+    if (!(res->relative_std_error[q] <= o.identifiability_threshold)) id.flagged.insert(res->free[q]);
   }
-  res.unidentifiable.assign(flagged.begin(), flagged.end());
-  if (!res.unidentifiable.empty()) {
-    res.warnings.push_back("not determined by these logs: " + JoinNames(res.unidentifiable) +
-                           " (no confident estimate; fix them or record more exciting logs; "
-                           "--auto-fix fixes the suggested ones)");
+  res->unidentifiable.assign(id.flagged.begin(), id.flagged.end());
+  if (!res->unidentifiable.empty()) {
+    res->warnings.push_back("not determined by these logs: " + JoinNames(res->unidentifiable) +
+                            " (no confident estimate; fix them or record more exciting logs; "
+                            "--auto-fix fixes the suggested ones)");
   }
+  return id;
+}
 
-  if (res.status == FitStatus::kIterationLimit) {
-    if (!res.null_directions.empty()) {
-      std::vector<int> dominant;
-      for (const NullDirection& nd : res.null_directions) {
-        for (const auto& [i, v] : nd.dominant) dominant.push_back(i);
-      }
-      std::sort(dominant.begin(), dominant.end());
-      dominant.erase(std::unique(dominant.begin(), dominant.end()), dominant.end());
-      res.message += "; at the last iterate the data do not determine " + JoinNames(dominant) +
-                     " (near-null directions): fix them (--fix, or --auto-fix)";
-    }
-    return res;  // no covariance for a fit that did not converge
+// A fit stopped by the iteration limit: names the near-null directions at the
+// last iterate in the message (they are what the iterations crept along).
+void ExplainIterationLimit(FitResult* res) {
+  if (res->null_directions.empty()) return;
+  std::vector<int> dominant;
+  for (const NullDirection& nd : res->null_directions) {
+    for (const auto& [i, v] : nd.dominant) dominant.push_back(i);
   }
-  // Bounds reached.
-  for (int i : res.free) {
+  std::sort(dominant.begin(), dominant.end());
+  dominant.erase(std::unique(dominant.begin(), dominant.end()), dominant.end());
+  res->message += "; at the last iterate the data do not determine " + JoinNames(dominant) +
+                  " (near-null directions): fix them (--fix, or --auto-fix)";
+}
+
+// The free parameters that ended on (within 1e-6 scale of) a bound.
+void FindBoundsReached(const ParameterSpec& spec, FitResult* res) {
+  for (int i : res->free) {
     double lo = spec.lower[i];
-    if (spec.lower_open[i] && !res.log_scale[i]) lo += 1e-6 * res.scale[i];
+    if (spec.lower_open[i] && !res->log_scale[i]) lo += 1e-6 * res->scale[i];
     // (a log-scaled parameter never reaches 0, it tends to it: within
     // 1e-6 scale of the bound counts as on it)
-    const double tol = 1e-6 * res.scale[i];
-    if (res.estimate[i] <= lo + tol || res.estimate[i] >= spec.upper[i] - tol) {
-      res.at_bound.push_back(i);
+    const double tol = 1e-6 * res->scale[i];
+    if (res->estimate[i] <= lo + tol || res->estimate[i] >= spec.upper[i] - tol) {
+      res->at_bound.push_back(i);
     }
   }
-  if (!res.at_bound.empty()) {
-    res.warnings.push_back("ended on a bound: " + JoinNames(res.at_bound) +
-                           " (their standard errors assume an interior optimum)");
+  if (!res->at_bound.empty()) {
+    res->warnings.push_back("ended on a bound: " + JoinNames(res->at_bound) +
+                            " (their standard errors assume an interior optimum)");
   }
+}
 
-  res.solver.analysis_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - analysis_start).count();
-  // Covariance by ceres::Covariance.
-  const auto covariance_start = std::chrono::steady_clock::now();
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> C =
-      Eigen::MatrixXd::Zero(layout.size, layout.size);
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Covariance of theta (layout.size square, unscaled by s^2) by
+// ceres::Covariance on the compressed problem: SPARSE_QR, else a dense SVD
+// (pseudo-inverse) when affordable, else SPARSE_QR conditional on the
+// unidentifiable parameters. Fills res->covariance_info.
+RowMajorMatrix ThetaCovariance(const FitProblem& fp, const ceres::CRSMatrix& jac,
+                               const Identifiability& id, const FitOptions& o, FitResult* res) {
+  const ThetaLayout& layout = fp.layout;
+  const int nf = static_cast<int>(res->free.size());
+  RowMajorMatrix C = Eigen::MatrixXd::Zero(layout.size, layout.size);
   std::vector<int> row_begin = {0};
-  for (size_t b = 0; b < residual_ids.size(); ++b) {
-    row_begin.push_back(row_begin.back() + problem.GetCostFunctionForResidualBlock(residual_ids[b])->num_residuals());
+  for (size_t b = 0; b < fp.residual_ids.size(); ++b) {
+    row_begin.push_back(row_begin.back() +
+                        fp.problem->GetCostFunctionForResidualBlock(fp.residual_ids[b])->num_residuals());
   }
   TRMS_DEMAND(row_begin.back() == jac.num_rows);
   const std::unique_ptr<CompressedProblem> compressed =
-      CompressProblem(jac, row_begin, residual_first_state, residual_has_next, res.free, layout,
-                      theta, num_states);
+      CompressProblem(jac, row_begin, fp.residual_first_state, fp.residual_has_next, res->free,
+                      layout, fp.theta, fp.num_states);
   auto compute = [&](ceres::CovarianceAlgorithmType algo) {
     ceres::Covariance::Options co;
     co.algorithm_type = algo;
@@ -1228,17 +1279,17 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   const double jac_rows = static_cast<double>(compressed->rows);
   const double jac_cols = static_cast<double>(jac.num_cols);
   constexpr double kDenseSvdFlops = 2e10;  // m n^2 above which a dense SVD is too slow
-  // An exact null direction (found above) makes SPARSE_QR fail: skip it.
-  const bool rank_deficient = res.singular_values(nf - 1) <= s_null;
+  // An exact null direction (found by the analysis) makes SPARSE_QR fail: skip it.
+  const bool rank_deficient = res->singular_values(nf - 1) <= id.s_null;
   if (!rank_deficient && compute(ceres::SPARSE_QR)) {
-    res.covariance_info = {true, "SPARSE_QR", {}, ""};
+    res->covariance_info = {true, "SPARSE_QR", {}, ""};
   } else if (jac_rows * jac_cols * jac_cols <= kDenseSvdFlops && compute(ceres::DENSE_SVD)) {
-    res.covariance_info = {true, "DENSE_SVD", {}, "the Jacobian is rank deficient: pseudo-inverse"};
+    res->covariance_info = {true, "DENSE_SVD", {}, "the Jacobian is rank deficient: pseudo-inverse"};
   } else {
     std::vector<int> held = layout.constant_slots;
     std::vector<int> unflagged_free;
-    for (int i : res.free) {
-      if (flagged.count(i)) held.push_back(layout.slot[i]);
+    for (int i : res->free) {
+      if (id.flagged.count(i)) held.push_back(layout.slot[i]);
       else unflagged_free.push_back(i);
     }
     std::sort(held.begin(), held.end());
@@ -1246,55 +1297,108 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
       compressed->problem.SetManifold(compressed->theta.data(),
                                       new ceres::SubsetManifold(layout.size, held));
       if (compute(ceres::SPARSE_QR)) {
-        res.covariance_info = {true, "SPARSE_QR", res.unidentifiable,
-                               "conditional on the unidentifiable parameters"};
+        res->covariance_info = {true, "SPARSE_QR", res->unidentifiable,
+                                "conditional on the unidentifiable parameters"};
       }
     }
-    if (!res.covariance_info.ok) {
-      res.covariance_info.message = "the covariance could not be computed (rank-deficient Jacobian)";
-      res.warnings.push_back("no covariance: " + res.covariance_info.message);
+    if (!res->covariance_info.ok) {
+      res->covariance_info.message = "the covariance could not be computed (rank-deficient Jacobian)";
+      res->warnings.push_back("no covariance: " + res->covariance_info.message);
     }
   }
-  res.solver.covariance_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_start).count();
-  // cov(p) = S cov(u) S, S = diag(scale).
-  auto dp_dtheta = [&](int i) { return res.scale[i]; };
-  res.covariance = Eigen::MatrixXd::Constant(nf, nf, kNaN);
-  res.correlation = Eigen::MatrixXd::Constant(nf, nf, kNaN);
-  res.std_error.assign(nf, kNaN);
-  if (res.covariance_info.ok) {
-    for (int a = 0; a < nf; ++a) {
-      for (int b = 0; b < nf; ++b) {
-        const int i = res.free[a], j = res.free[b];
-        if (flagged.count(i) || flagged.count(j)) continue;
-        res.covariance(a, b) = res.residual_variance * C(layout.slot[i], layout.slot[j]) *
-                               dp_dtheta(i) * dp_dtheta(j);
-      }
-    }
-    for (int a = 0; a < nf; ++a) {
-      const double v = res.covariance(a, a);
-      if (std::isfinite(v) && v >= 0) res.std_error[a] = std::sqrt(v);
-    }
-    for (int a = 0; a < nf; ++a) {
-      for (int b = 0; b < nf; ++b) {
-        const double den = res.std_error[a] * res.std_error[b];
-        if (std::isfinite(den) && den > 0) res.correlation(a, b) = res.covariance(a, b) / den;
-      }
+  return C;
+}
+
+// Covariance, standard errors and correlation of the parameters from theta's
+// covariance C: cov(p) = s^2 S C S, S = diag(scale); undefined (NaN) for the
+// flagged parameters.
+void ParameterCovariance(const RowMajorMatrix& C, const ThetaLayout& layout,
+                         const Identifiability& id, FitResult* res) {
+  const int nf = static_cast<int>(res->free.size());
+  res->covariance = Eigen::MatrixXd::Constant(nf, nf, kNaN);
+  res->correlation = Eigen::MatrixXd::Constant(nf, nf, kNaN);
+  res->std_error.assign(nf, kNaN);
+  if (!res->covariance_info.ok) return;
+  for (int a = 0; a < nf; ++a) {
+    for (int b = 0; b < nf; ++b) {
+      const int i = res->free[a], j = res->free[b];
+      if (id.flagged.count(i) || id.flagged.count(j)) continue;
+      res->covariance(a, b) = res->residual_variance * C(layout.slot[i], layout.slot[j]) *
+                              res->scale[i] * res->scale[j];
     }
   }
-  if (res.residual_variance > kFailedResidualVariance) {
+  for (int a = 0; a < nf; ++a) {
+    const double v = res->covariance(a, a);
+    if (std::isfinite(v) && v >= 0) res->std_error[a] = std::sqrt(v);
+  }
+  for (int a = 0; a < nf; ++a) {
+    for (int b = 0; b < nf; ++b) {
+      const double den = res->std_error[a] * res->std_error[b];
+      if (std::isfinite(den) && den > 0) res->correlation(a, b) = res->covariance(a, b) / den;
+    }
+  }
+}
+
+// The final verdict on the residual level: a failure at 10 times the noise, a
+// warning at 5 times.
+void AssessResidualLevel(FitResult* res) {
+  const double s = std::sqrt(res->residual_variance);
+  if (res->residual_variance > kFailedResidualVariance) {
     // Residuals 10 times the noise: not a fit of these logs' dynamics.
+    res->status = FitStatus::kFailed;
+    res->message = "the fit ended with residuals " + Fmt(s) +
+                   " times the noise levels: a local minimum that does not follow the logs "
+                   "(try a shorter --segment or a closer start) or far too small --noise levels";
+    return;
+  }
+  if (res->residual_variance > 25) {
+    res->warnings.push_back("the weighted residuals are " + Fmt(s) +
+                            " times the noise levels: the model does not explain the logs (or the "
+                            "--noise levels are too small)");
+  }
+}
+
+}  // namespace
+
+FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
+                        const ParameterSpec& spec, const FitOptions& o) {
+  FitResult res;
+  FitProblem fp = SetUpFit(logs, start, spec, o, &res);
+  const ceres::Solver::Summary summary = SolveFit(spec, o, &fp, &res);
+  CollectEstimate(spec, &fp, &res);
+  if (!SetSolverStatus(summary, o, &res)) return res;
+
+  // Analysis at the optimum: residuals, Jacobian, identifiability.
+  const auto analysis_start = std::chrono::steady_clock::now();
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = fp.blocks_in_order;
+  eo.residual_blocks = fp.residual_ids;
+  eo.num_threads = o.num_threads;
+  double cost = 0;
+  std::vector<double> residuals;
+  ceres::CRSMatrix jac;
+  if (!fp.problem->Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
     res.status = FitStatus::kFailed;
-    res.message = "the fit ended with residuals " + Fmt(s) +
-                  " times the noise levels: a local minimum that does not follow the logs "
-                  "(try a shorter --segment or a closer start) or far too small --noise levels";
+    res.message = "the model could not be evaluated at the fitted parameters";
     return res;
   }
-  if (res.residual_variance > 25) {
-    res.warnings.push_back("the weighted residuals are " + Fmt(s) +
-                           " times the noise levels: the model does not explain the logs (or the "
-                           "--noise levels are too small)");
+  res.residual_variance = 2 * cost / static_cast<double>(res.dof);
+  ResidualStatistics(fp, residuals, o, &res);
+  const Identifiability id = AnalyseIdentifiability(&jac, o, &res);
+  if (res.status == FitStatus::kIterationLimit) {
+    ExplainIterationLimit(&res);
+    return res;  // no covariance for a fit that did not converge
   }
+  FindBoundsReached(spec, &res);
+  res.solver.analysis_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - analysis_start).count();
+
+  const auto covariance_start = std::chrono::steady_clock::now();
+  const RowMajorMatrix C = ThetaCovariance(fp, jac, id, o, &res);
+  res.solver.covariance_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_start).count();
+  ParameterCovariance(C, fp.layout, id, &res);
+  AssessResidualLevel(&res);
   return res;
 }
 
