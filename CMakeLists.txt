@@ -33,6 +33,7 @@ include(cmake/TrmsWarnings.cmake)
 add_subdirectory(core)
 add_subdirectory(identify)
 add_subdirectory(control)
+add_subdirectory(report)
 add_subdirectory(apps)
 
 if(TRMS_BUILD_TESTS OR TRMS_BUILD_BENCHMARKS)
@@ -49,12 +50,12 @@ endif()
 # (tests/consumer is such a project).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS trms_core trms_core_internal trms_identify trms_control trms_warnings EXPORT trmsTargets
+install(TARGETS trms_core trms_core_internal trms_identify trms_control trms_report trms_warnings EXPORT trmsTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS trms RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY core/include/trms identify/include/trms control/include/trms DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY core/include/trms identify/include/trms control/include/trms report/include/trms DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT trmsTargets NAMESPACE trms:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trms)
 configure_package_config_file(cmake/trmsConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/trmsConfig.cmake

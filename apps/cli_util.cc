@@ -1,7 +1,9 @@
 #include "cli_util.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <sstream>
 
 #include "trms/errors.h"
@@ -41,5 +43,60 @@ std::string ReplaceExtension(const std::string& path, const std::string& ext) {
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + ext;
   return path.substr(0, dot) + ext;
 }
+
+namespace {
+
+// Library field -> CLI flag (the fields of the option structs that the
+// subcommands fill from their flags).
+const std::map<std::string, std::string>& FlagOfField() {
+  static const std::map<std::string, std::string> table = {
+      {"auto_fix", "--auto-fix"},
+      {"bound", "--bound"},
+      {"budget", "--budget"},
+      {"columns", "--columns"},
+      {"distribution", "--report-from"},
+      {"excitation", "--excitation"},
+      {"fix", "--fix"},
+      {"free", "--free"},
+      {"linear_solver", "--linear-solver"},
+      {"logs", "--log"},
+      {"loss", "--loss"},
+      {"max_iterations", "--max-iterations"},
+      {"monte_carlo", "--monte-carlo"},
+      {"mpi", "--mpi"},
+      {"noise_sigma", "--noise"},
+      {"robust", "--robust"},
+      {"scenarios", "--scenario"},
+      {"segment_seconds", "--segment"},
+      {"threads", "--threads"},
+      {"time_limit_s", "--time-limit"},
+      {"use_channel", "--channels"},
+  };
+  return table;
+}
+
+}  // namespace
+
+std::string WithFlagNames(const std::string& message) {
+  std::string out;
+  size_t pos = 0;
+  while (pos < message.size()) {
+    const size_t open = message.find('`', pos);
+    if (open == std::string::npos) break;
+    const size_t close = message.find('`', open + 1);
+    if (close == std::string::npos) break;
+    const auto it = FlagOfField().find(message.substr(open + 1, close - open - 1));
+    if (it == FlagOfField().end()) {
+      out += message.substr(pos, close - pos);  // not a flag: left as it is
+      pos = close;
+      continue;
+    }
+    out += message.substr(pos, open - pos) + it->second;
+    pos = close + 1;
+  }
+  return out + message.substr(std::min(pos, message.size()));
+}
+
+std::string ErrorMessage(const std::exception& e) { return WithFlagNames(e.what()); }
 
 }  // namespace trms::app

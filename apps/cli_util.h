@@ -1,6 +1,7 @@
 // Small parsing helpers shared by the subcommands.
 #pragma once
 
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,15 @@ std::vector<double> ParseNumberList(const std::string& flag, const std::string& 
 
 // Six comma-separated numbers -> a state; throws InputError.
 StateVector ParseState(const std::string& flag, const std::string& text);
+
+// The libraries name an option in their messages by its field in backquotes
+// (`budget`, `noise_sigma`); the CLI names it by its flag. Replaces every
+// backquoted field that is a flag of the CLI by the flag (--budget, --noise);
+// the rest of the message is unchanged.
+std::string WithFlagNames(const std::string& message);
+
+// The one line the CLI prints for an error (after "trms: error: ").
+std::string ErrorMessage(const std::exception& e);
 
 // Replaces the extension of `path` (".csv") with `ext` (".png").
 std::string ReplaceExtension(const std::string& path, const std::string& ext);

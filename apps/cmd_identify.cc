@@ -145,7 +145,12 @@ int RunIdentify(const IdentifyArgs& a) {
   }
 
   // --- The fit -----------------------------------------------------------------
-  const IdentifyResult result = Identify(train, validate, start, spec, o);
+  IdentifyResult result = Identify(train, validate, start, spec, o);
+  // The library's messages name options by field; the CLI's by flag.
+  for (std::string* m : {&result.message, &result.fit.message}) *m = WithFlagNames(*m);
+  for (std::vector<std::string>* w : {&result.warnings, &result.fit.warnings}) {
+    for (std::string& m : *w) m = WithFlagNames(m);
+  }
 
   // --- Outputs, only now ---------------------------------------------------------
   ReportContext ctx;

@@ -10,6 +10,7 @@
 #include "trms/io.h"
 #include "trms/tune_mpi.h"
 #include "trms/tuning.h"
+#include "trms/tuning_report.h"
 
 namespace trms::app {
 

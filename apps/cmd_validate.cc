@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "trms/errors.h"
 #include "trms/tracking_validation.h"
+#include "trms/validation_report.h"
 
 namespace trms::app {
 

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
 
@@ -27,10 +28,10 @@ int main(int argc, char** argv) {
   try {
     return registry.Run();
   } catch (const trms::InputError& e) {
-    std::fprintf(stderr, "trms: error: %s\n", e.what());
+    std::fprintf(stderr, "trms: error: %s\n", trms::app::ErrorMessage(e).c_str());
     return trms::app::kExitError;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "trms: error: %s\n", e.what());
+    std::fprintf(stderr, "trms: error: %s\n", trms::app::ErrorMessage(e).c_str());
     return trms::app::kExitError;
   }
 }

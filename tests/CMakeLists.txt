@@ -19,7 +19,7 @@ if(TRMS_BUILD_TESTS)
     file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${unit}/*_test.cc)
     if(_srcs)
       add_executable(trms_${unit}_tests ${_srcs})
-      target_link_libraries(trms_${unit}_tests PRIVATE trms_control trms_identify
+      target_link_libraries(trms_${unit}_tests PRIVATE trms_report trms_control trms_identify
         GTest::gtest GTest::gtest_main ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json trms_warnings)
       target_compile_definitions(trms_${unit}_tests PRIVATE
         TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}"
@@ -64,4 +64,11 @@ if(TRMS_BUILD_TESTS)
   add_test(NAME SelfContainedRepository
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_self_contained.cmake)
+endif()
+# identify/ and control/ keep JSON/YAML out of their public headers and CLI
+# flags out of their messages (report/ and apps/ hold those).
+if(TRMS_BUILD_TESTS)
+  add_test(NAME LibraryLayering
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_library_layering.cmake)
 endif()

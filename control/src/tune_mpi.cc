@@ -109,7 +109,7 @@ int MpiBroadcastInt(int value) {
 bool MpiCompiled() { return false; }
 namespace {
 [[noreturn]] void NoMpi() {
-  throw InputError("--mpi: this trms was built without MPI (install libopenmpi-dev and rebuild)");
+  throw InputError("`mpi`: this trms was built without MPI (install libopenmpi-dev and rebuild)");
 }
 }  // namespace
 MpiSession MpiBegin() { NoMpi(); }

@@ -17,7 +17,7 @@ ExcitationType ParseExcitationType(const std::string& name) {
   if (name == "prbs") return ExcitationType::kPrbs;
   if (name == "chirp") return ExcitationType::kChirp;
   if (name == "step") return ExcitationType::kStep;
-  throw InputError("--excitation: unknown type '" + name +
+  throw InputError("`excitation`: unknown type '" + name +
                    "' (expected multisine, prbs, chirp or step)");
 }
 

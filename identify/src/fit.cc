@@ -104,24 +104,24 @@ void ApplyBound(const std::string& text, ParameterSpec* spec) {
   const size_t eq = text.find('=');
   const size_t colon = text.find(':', eq == std::string::npos ? 0 : eq);
   if (eq == std::string::npos || colon == std::string::npos) {
-    throw InputError("--bound: '" + text + "' is not NAME=LO:HI (either side may be empty)");
+    throw InputError("`bound`: '" + text + "' is not NAME=LO:HI (either side may be empty)");
   }
-  const int idx = ParameterByName("--bound", text.substr(0, eq));
+  const int idx = ParameterByName("`bound`", text.substr(0, eq));
   const ParameterInfo& info = ParameterTable()[idx];
   auto parse = [&](const std::string& field, double fallback) {
     if (field.empty()) return fallback;
     char* end = nullptr;
     const double v = std::strtod(field.c_str(), &end);
     if (*end != '\0' || !std::isfinite(v)) {
-      throw InputError("--bound " + text + ": '" + field + "' is not a finite number");
+      throw InputError("`bound` " + text + ": '" + field + "' is not a finite number");
     }
     return v;
   };
   const double lo = parse(text.substr(eq + 1, colon - eq - 1), spec->lower[idx]);
   const double hi = parse(text.substr(colon + 1), spec->upper[idx]);
-  if (!(lo < hi)) throw InputError("--bound " + text + ": needs LO < HI");
+  if (!(lo < hi)) throw InputError("`bound` " + text + ": needs LO < HI");
   if (lo < info.lower || hi > info.upper) {
-    throw InputError("--bound " + text + ": bounds may narrow the physical domain of " +
+    throw InputError("`bound` " + text + ": bounds may narrow the physical domain of " +
                      info.name + " [" + FormatDouble(info.lower) + ", " + FormatDouble(info.upper) +
                      "], not widen it");
   }
@@ -140,7 +140,7 @@ void CheckStartInBounds(const Parameters& start, const ParameterSpec& spec,
       throw InputError(source + ": " + ParameterTable()[i].name + " = " + FormatDouble(v) +
                        " is outside its bounds " + (spec.lower_open[i] ? "(" : "[") +
                        FormatDouble(spec.lower[i]) + ", " + FormatDouble(spec.upper[i]) + "]" +
-                       " (change the start or --bound)");
+                       " (change the start or `bound`)");
     }
   }
 }
@@ -158,7 +158,7 @@ LinearSolver ParseLinearSolver(const std::string& name) {
   if (name == "sparse_schur") return LinearSolver::kSparseSchur;
   if (name == "dense_schur") return LinearSolver::kDenseSchur;
   if (name == "iterative_schur") return LinearSolver::kIterativeSchur;
-  throw InputError("--linear-solver: unknown solver '" + name +
+  throw InputError("`linear_solver`: unknown solver '" + name +
                    "' (expected sparse_schur, dense_schur or iterative_schur)");
 }
 
@@ -429,7 +429,7 @@ void SetNoiseLevels(const FitOptions& o, std::vector<PreparedLog>* logs,
         warnings->push_back("log " + pl.name + ": channel " + StateName(c) +
                             " looks noise-free (estimated sigma " + Fmt(s) + " " + StateUnit(c) +
                             "); its weight uses the floor " + Fmt(floor) +
-                            "; give --noise " + StateName(c) + "=SIGMA");
+                            "; give `noise_sigma` of " + StateName(c));
         s = floor;
       }
       pl.sigma[c] = s;
@@ -466,7 +466,7 @@ void SetNoiseLevels(const FitOptions& o, std::vector<PreparedLog>* logs,
 // Checks the logs against the options and prepares them; throws InputError.
 std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const ParameterSpec& spec,
                                      const FitOptions& o, std::vector<std::string>* warnings) {
-  if (logs.empty()) throw InputError("identify: no log to fit (give --log FILE)");
+  if (logs.empty()) throw InputError("`logs`: no log to fit");
   std::vector<PreparedLog> out;
   std::array<bool, kNx> present{};
   std::set<std::string> names;
@@ -482,8 +482,8 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     const double dt = MedianDt(log);
     if (duration + 0.5 * dt < o.segment_seconds) {
       throw InputError(log.source + ": the log lasts " + Fmt(duration) +
-                       " s, shorter than one shooting segment (--segment " +
-                       Fmt(o.segment_seconds) + " s); give a longer log or a shorter --segment");
+                       " s, shorter than one shooting segment (`segment_seconds` " +
+                       Fmt(o.segment_seconds) + " s); give a longer log or a shorter `segment_seconds`");
     }
     int used = 0;
     for (int c = 0; c < kNx; ++c) {
@@ -501,11 +501,11 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
   }
   for (int c = 0; c < kNx; ++c) {
     if (o.channels_explicit && o.use_channel[c] && !present[c]) {
-      throw InputError(std::string("--channels: channel ") + StateName(c) +
+      throw InputError(std::string("`use_channel`: channel ") + StateName(c) +
                        " is missing in every log");
     }
     if (o.noise_sigma[c] > 0 && !present[c]) {
-      throw InputError(std::string("--noise: channel ") + StateName(c) +
+      throw InputError(std::string("`noise_sigma`: channel ") + StateName(c) +
                        " is not in any log used in the fit");
     }
   }
@@ -533,8 +533,7 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
   }
   if (!excited[0] && !excited[1]) {
     throw InputError("identify: no input excitation: tau_m and tau_t are constant in every log; "
-                     "record an experiment with varying inputs (e.g. trms simulate --excitation "
-                     "prbs)");
+                     "record an experiment with varying inputs (e.g. a prbs `excitation` experiment)");
   }
   static const std::array<std::vector<int>, kNu> kAffected = {
       std::vector<int>{kKfv, kKtv, kKtm, kBmr, kA7, kKg},
@@ -830,7 +829,7 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
   if (spec.free[kEpsF]) throw InputError("identify: eps_f is a model setting; it is never fitted");
   res->free = spec.FreeIndices();
   const int nf = static_cast<int>(res->free.size());
-  if (nf == 0) throw InputError("identify: no free parameter (check --free / --fix)");
+  if (nf == 0) throw InputError("`free`: no free parameter (check `free` / `fix`)");
 
   FitProblem fp;
   fp.logs = PrepareLogs(logs, spec, o, &res->warnings);
@@ -1056,7 +1055,7 @@ bool SetSolverStatus(const ceres::Solver::Summary& summary, const FitOptions& o,
     case ceres::NO_CONVERGENCE:
       res->status = FitStatus::kIterationLimit;
       res->message = "the fit reached the iteration limit (" + std::to_string(o.max_iterations) +
-                     ") before converging: raise --max-iterations, or start closer (" +
+                     ") before converging: raise `max_iterations`, or start closer (" +
                      summary.message + ")";
       break;  // analysed below, to tell whether it crept along a flat direction
     default:
@@ -1203,7 +1202,7 @@ Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& 
   if (!res->unidentifiable.empty()) {
     res->warnings.push_back("not determined by these logs: " + JoinNames(res->unidentifiable) +
                             " (no confident estimate; fix them or record more exciting logs; "
-                            "--auto-fix fixes the suggested ones)");
+                            "`auto_fix` fixes the suggested ones)");
   }
   return id;
 }
@@ -1219,7 +1218,7 @@ void ExplainIterationLimit(FitResult* res) {
   std::sort(dominant.begin(), dominant.end());
   dominant.erase(std::unique(dominant.begin(), dominant.end()), dominant.end());
   res->message += "; at the last iterate the data do not determine " + JoinNames(dominant) +
-                  " (near-null directions): fix them (--fix, or --auto-fix)";
+                  " (near-null directions): fix them (`fix`, or `auto_fix`)";
 }
 
 // The free parameters that ended on (within 1e-6 scale of) a bound.
@@ -1348,13 +1347,13 @@ void AssessResidualLevel(FitResult* res) {
     res->status = FitStatus::kFailed;
     res->message = "the fit ended with residuals " + Fmt(s) +
                    " times the noise levels: a local minimum that does not follow the logs "
-                   "(try a shorter --segment or a closer start) or far too small --noise levels";
+                   "(try a shorter `segment_seconds` or a closer start) or far too small `noise_sigma` levels";
     return;
   }
   if (res->residual_variance > 25) {
     res->warnings.push_back("the weighted residuals are " + Fmt(s) +
                             " times the noise levels: the model does not explain the logs (or the "
-                            "--noise levels are too small)");
+                            "`noise_sigma` levels are too small)");
   }
 }
 

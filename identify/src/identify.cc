@@ -100,7 +100,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   if (!out.auto_fixed.empty()) {
     std::string names;
     for (int i : out.auto_fixed) names += std::string(names.empty() ? "" : ", ") + ParameterTable()[i].name;
-    out.warnings.push_back("--auto-fix held " + names +
+    out.warnings.push_back("`auto_fix` held " + names +
                            " at the INIT value: the other estimates and their standard errors are "
                            "conditional on that value (biased if it is wrong)");
   }

@@ -67,7 +67,7 @@ std::array<bool, kNx> ParseStateColumns(const std::string& list) {
       if (name == StateName(i)) idx = i;
     }
     if (idx < 0) {
-      throw InputError("--columns: unknown state column '" + name +
+      throw InputError("`columns`: unknown state column '" + name +
                        "' (state columns: alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t)");
     }
     cols[idx] = true;

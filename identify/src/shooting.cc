@@ -19,7 +19,7 @@ LossType ParseLossType(const std::string& name) {
   if (name == "none") return LossType::kNone;
   if (name == "huber") return LossType::kHuber;
   if (name == "cauchy") return LossType::kCauchy;
-  throw InputError("--loss: unknown loss '" + name + "' (expected none, huber or cauchy)");
+  throw InputError("`loss`: unknown loss '" + name + "' (expected none, huber or cauchy)");
 }
 
 ShootingSegmentCost::ShootingSegmentCost(const SegmentData& data)

@@ -1,4 +1,5 @@
 #include "trms/tracking_validation.h"
+#include "trms/validation_report.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -147,7 +148,7 @@ TEST(Validation, OptionsChecked) {
   o.monte_carlo = 5;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_THAT(why, HasSubstr("--report-from"));
+  EXPECT_THAT(why, HasSubstr("`distribution`"));  // the field; the CLI names --report-from
   EXPECT_THROW(RunValidation(NominalParameters(), ControllerConfig(), {}, ValidationOptions()),
                InputError);
 }

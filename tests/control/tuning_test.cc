@@ -2,6 +2,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "../cli/cli_test_util.h"
 #include "trms/errors.h"
@@ -103,7 +104,7 @@ TEST(Tuning, BadInputRejected) {
     Tune(NominalParameters(), start, {fig4}, o);
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--budget"));
+    EXPECT_THAT(e.what(), HasSubstr("`budget`"));  // the field; the CLI names its flag
   }
   o = TuningOptions();
   o.bounds.mu_lower = 0.9;

@@ -3,7 +3,8 @@
 // same bounds; metrics per channel over the whole run and after the
 // scenario's transient; a pass/fail verdict from the scenario's thresholds;
 // optionally a Monte-Carlo over plants drawn from an identification's
-// uncertainty. Outputs: report.json, traces, plots and report.md.
+// uncertainty. The outputs (report.json, traces, plots, report.md) are
+// rendered from ValidationReport by trms_report (trms/validation_report.h).
 //
 // Verdict. A run passes when the closed loop succeeded (no CVODE failure, no
 // divergence) and every threshold `metric.channel <= bound` of the scenario
@@ -19,11 +20,10 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "trms/closed_loop.h"
 #include "trms/controller_config.h"
@@ -32,6 +32,13 @@
 #include "trms/scenario.h"
 
 namespace trms {
+
+// The metric names of the header comment, by kind (report keys too).
+inline constexpr const char* kErrorMetricNames[] = {"rmse", "iae", "ise", "itae", "max_abs_error"};
+inline constexpr const char* kInputMetricNames[] = {"effort", "share_on_bound"};
+inline constexpr const char* kCountMetricNames[] = {"rescales", "saturations", "singular_f",
+                                                    "care_fallbacks"};
+inline constexpr const char* kAfterTransientSuffix = "_after_transient";
 
 struct ValidationOptions {
   std::optional<Parameters> plant;   // --plant: overrides every scenario's plant
@@ -124,13 +131,5 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                                const std::vector<Scenario>& scenarios,
                                const ValidationOptions& options,
                                const ValidationProgress& progress = ValidationProgress());
-
-nlohmann::json ValidationReportToJson(const ValidationReport& report);
-
-// Writes report.json, report.md, traces_<scenario>_<controller>.csv and the
-// plots (when gnuplot is available) into `out_dir` (created); every file
-// atomically. Returns the files written.
-std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
-                                                const std::string& out_dir, bool plots = true);
 
 }  // namespace trms

@@ -29,8 +29,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "trms/closed_loop.h"
 #include "trms/cmaes.h"
 #include "trms/controller_config.h"
@@ -149,11 +147,5 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start,
 double CandidateCost(const Parameters& model, const ControllerConfig& start,
                      const std::vector<Scenario>& scenarios, const std::vector<Parameters>& plants,
                      const TuningOptions& options, const Eigen::VectorXd& normalised);
-
-nlohmann::json TuningResultToJson(const TuningResult& r);
-
-// TUNE.json and the convergence plot (PNG, when gnuplot is available).
-void WriteTuningReport(const TuningResult& r, const std::string& json_path,
-                       const std::string& plots_dir);
 
 }  // namespace trms
