@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <sstream>
@@ -98,5 +100,18 @@ std::string WithFlagNames(const std::string& message) {
 }
 
 std::string ErrorMessage(const std::exception& e) { return WithFlagNames(e.what()); }
+
+void Print(std::ostream& out, const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  va_list copy;
+  va_copy(copy, args);
+  const int n = std::vsnprintf(nullptr, 0, format, copy);
+  va_end(copy);
+  std::string text(n > 0 ? static_cast<size_t>(n) : 0, '\0');
+  if (n > 0) std::vsnprintf(text.data(), text.size() + 1, format, args);
+  va_end(args);
+  out << text;
+}
 
 }  // namespace trms::app

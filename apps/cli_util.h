@@ -2,6 +2,7 @@
 #pragma once
 
 #include <exception>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ std::string WithFlagNames(const std::string& message);
 
 // The one line the CLI prints for an error (after "trms: error: ").
 std::string ErrorMessage(const std::exception& e);
+
+// printf into a stream (the subcommands write their stdout summary to the
+// stream they are given: std::cout, or the pipeline's stage log).
+[[gnu::format(printf, 2, 3)]] void Print(std::ostream& out, const char* format, ...);
 
 // Replaces the extension of `path` (".csv") with `ext` (".png").
 std::string ReplaceExtension(const std::string& path, const std::string& ext);

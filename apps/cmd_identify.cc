@@ -9,11 +9,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <memory>
 
 #include "cli_util.h"
 #include "commands.h"
+#include "stages.h"
 #include "trms/errors.h"
 #include "trms/excitation.h"
 #include "trms/fit_report.h"
@@ -25,15 +27,6 @@
 namespace trms::app {
 
 namespace {
-
-struct IdentifyArgs {
-  std::string params, free, fix, loss = "none", linear_solver = "sparse_schur", channels;
-  std::string out, report, plots;
-  std::vector<std::string> logs, validate, bounds, noise;
-  double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0;
-  int substeps = 1, threads = 1, max_iterations = 100, auto_fix_rounds = 3;
-  bool auto_fix = false, quiet = false;
-};
 
 std::string BaseName(const std::string& path) {
   return std::filesystem::path(path).filename().string();
@@ -80,7 +73,9 @@ void RequireWritableParent(const std::string& flag, const std::string& path) {
   }
 }
 
-int RunIdentify(const IdentifyArgs& a) {
+}  // namespace
+
+int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result_out) {
   // --- Inputs (every check before the fit) ---------------------------------
   const Parameters start = LoadParameters(a.params);
   ParameterSpec spec = ParameterSpec::Default();
@@ -151,17 +146,18 @@ int RunIdentify(const IdentifyArgs& a) {
   for (std::vector<std::string>* w : {&result.warnings, &result.fit.warnings}) {
     for (std::string& m : *w) m = WithFlagNames(m);
   }
+  if (result_out) *result_out = result;
 
   // --- Outputs, only now ---------------------------------------------------------
   ReportContext ctx;
   ctx.params_path = a.params;
   ctx.train_paths = a.logs;
   ctx.validate_paths = a.validate;
-  std::fputs(IdentifyReportText(result, o).c_str(), stdout);
+  out << IdentifyReportText(result, o);
   if (!result.ok) {
     if (!a.report.empty()) {
       WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
-      std::printf("  report (status failed): %s\n", a.report.c_str());
+      Print(out, "  report (status failed): %s\n", a.report.c_str());
     }
     std::fprintf(stderr, "trms identify: fit failed: %s (no %s written)\n", result.message.c_str(),
                  a.out.c_str());
@@ -169,12 +165,12 @@ int RunIdentify(const IdentifyArgs& a) {
   }
   if (!a.plots.empty()) {
     for (const std::string& png : WriteIdentifyPlots(result, train, validate, a.plots)) {
-      std::printf("  plot: %s\n", png.c_str());
+      Print(out, "  plot: %s\n", png.c_str());
     }
   }
   if (!a.report.empty()) {
     WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
-    std::printf("  report: %s\n", a.report.c_str());
+    Print(out, "  report: %s\n", a.report.c_str());
   }
   std::vector<std::string> header = {"Fitted by trms identify from " + a.params + " and the logs:"};
   for (const std::string& p : a.logs) header.push_back("  " + p);
@@ -194,11 +190,9 @@ int RunIdentify(const IdentifyArgs& a) {
   }
   if (!a.report.empty()) header.push_back("Standard errors and validation: " + a.report);
   SaveParameters(a.out, result.fit.estimate, header);
-  std::printf("  parameters: %s\n", a.out.c_str());
+  Print(out, "  parameters: %s\n", a.out.c_str());
   return kExitOk;
 }
-
-}  // namespace
 
 void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   auto args = std::make_shared<IdentifyArgs>();
@@ -257,7 +251,7 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--report", args->report, "Report (JSON): estimates, std errors, covariance, ...");
   sub->add_option("--plots", args->plots, "Folder for measured-vs-simulated plots (PNG + CSV)");
   sub->add_flag("--quiet", args->quiet, "No per-iteration progress on stderr");
-  registry.Add(sub, [args]() { return RunIdentify(*args); });
+  registry.Add(sub, [args]() { return RunIdentify(*args, std::cout); });
 }
 
 }  // namespace trms::app

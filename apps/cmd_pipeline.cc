@@ -2,28 +2,32 @@
 // logs, tune the controller on the identified model, validate its tracking —
 // and one summary.md linking every report and plot.
 //
-// Each stage runs this same executable's subcommand as a child process
-// (identify, tune, validate), so the pipeline does exactly what a user typing
-// the three commands would, with the same outputs and exit codes.
+// The stages run in this process, through the same functions the subcommands
+// identify, tune and validate run (stages.h), with the arguments a user would
+// type for them (the command line is echoed for each stage): the same output
+// files, the same stdout summary per stage (also in <out>/<stage>/stdout.txt)
+// and the same exit codes. The summary is rendered from the stages' typed
+// results.
 #include <fnmatch.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <functional>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
-
+#include "cli_util.h"
 #include "commands.h"
+#include "stages.h"
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/parallel.h"
+#include "trms/parameters.h"
 
 namespace trms::app {
 
@@ -45,6 +49,7 @@ struct PipelineArgs {
   bool no_plots = false;
 };
 
+// Shell quoting, for the echoed command lines (copy-pasteable).
 std::string Quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
@@ -52,13 +57,6 @@ std::string Quote(const std::string& s) {
     else out += c;
   }
   return out + "'";
-}
-
-std::string SelfExe() {
-  std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw InputError("pipeline: cannot find the trms executable (/proc/self/exe)");
-  return p.string();
 }
 
 std::vector<std::string> Glob(const std::string& dir, const std::string& pattern) {
@@ -78,37 +76,45 @@ struct StageResult {
   double seconds = 0;
 };
 
-StageResult RunStage(const std::string& name, const std::string& command, const std::string& log) {
+// Runs one stage: echoes its command line, writes its stdout summary to `log`
+// and to stderr, and turns an error into the subcommand's "trms: error: ..."
+// line and exit code 2.
+StageResult RunStage(const std::string& name, const std::string& command, const std::string& log,
+                     const std::function<int(std::ostream&)>& stage) {
   std::fprintf(stderr, "== trms pipeline: %s\n   %s\n", name.c_str(), command.c_str());
   const auto t0 = std::chrono::steady_clock::now();
-  // The stage's stdout goes to its log and to our stderr; its progress
-  // (stderr) passes through.
-  const std::string cmd = command + " | tee " + Quote(log) + " 1>&2; exit ${PIPESTATUS[0]}";
-  const std::string full = "bash -c " + Quote("set -o pipefail; " + cmd);
-  const int status = std::system(full.c_str());
+  std::ostringstream out;
   StageResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 2;
+  std::string error;
+  try {
+    r.exit_code = stage(out);
+  } catch (const std::exception& e) {
+    error = ErrorMessage(e);
+    r.exit_code = kExitError;
+  }
+  WriteFileAtomically(log, out.str());
+  std::fputs(out.str().c_str(), stderr);
+  if (!error.empty()) std::fprintf(stderr, "trms: error: %s\n", error.c_str());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 
-nlohmann::json ReadJson(const std::string& path) {
-  try {
-    return nlohmann::json::parse(ReadFile(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(path + ": " + e.what());
-  }
-}
-
-std::string Num(const nlohmann::json& j, int prec = 4) {
-  if (!j.is_number()) return "n/a";
+std::string Num(double v, int prec = 4) {
+  if (!std::isfinite(v)) return "n/a";
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.*g", prec, j.get<double>());
+  std::snprintf(buf, sizeof buf, "%.*g", prec, v);
   return buf;
 }
 
+// The run of the controller named `name` in a scenario, as report.json keys it
+// (the baseline's entry wins when both have the same name), or null.
+const ControllerValidation* FindRun(const ScenarioValidation& sv, const std::string& name) {
+  if (sv.baseline.run.controller == name) return &sv.baseline;
+  if (sv.tested.run.controller == name) return &sv.tested;
+  return nullptr;
+}
+
 int RunPipeline(const PipelineArgs& a) {
-  const std::string self = SelfExe();
   MakeDirectories(a.out);
   const std::string out = fs::absolute(a.out).string();
   const std::vector<std::string> train = Glob(a.logs, a.train_glob);
@@ -130,140 +136,178 @@ int RunPipeline(const PipelineArgs& a) {
   }
   const int nthreads = ResolveThreads(a.threads);
   const std::string threads = " --threads " + std::to_string(nthreads);
-  const std::string plots = a.no_plots ? "" : " --plots " + Quote(out + "/identify/plots");
   MakeDirectories(out + "/identify");
   MakeDirectories(out + "/tune");
 
   // 1. identify
-  std::string cmd = Quote(self) + " identify --params " + Quote(a.params);
-  for (const auto& l : train) cmd += " --log " + Quote(l);
-  for (const auto& l : held_out) cmd += " --validate " + Quote(l);
-  cmd += threads + " --out " + Quote(out + "/identify/fit.yaml") + " --report " +
-         Quote(out + "/identify/report.json") + plots;
-  const StageResult id = RunStage("identify", cmd, out + "/identify/stdout.txt");
+  IdentifyArgs ia;
+  ia.params = a.params;
+  ia.logs = train;
+  ia.validate = held_out;
+  ia.threads = nthreads;
+  ia.out = out + "/identify/fit.yaml";
+  ia.report = out + "/identify/report.json";
+  if (!a.no_plots) ia.plots = out + "/identify/plots";
+  std::string cmd = "trms identify --params " + Quote(ia.params);
+  for (const auto& l : ia.logs) cmd += " --log " + Quote(l);
+  for (const auto& l : ia.validate) cmd += " --validate " + Quote(l);
+  cmd += threads + " --out " + Quote(ia.out) + " --report " + Quote(ia.report) +
+         (ia.plots.empty() ? "" : " --plots " + Quote(ia.plots));
+  IdentifyResult idr;
+  const StageResult id = RunStage("identify", cmd, out + "/identify/stdout.txt",
+                                  [&](std::ostream& o) { return RunIdentify(ia, o, &idr); });
   if (id.exit_code != 0) {
     std::fprintf(stderr, "trms pipeline: identification failed (exit %d): stopping\n", id.exit_code);
     return id.exit_code == 1 ? kExitFailed : kExitError;
   }
   // 2. tune on the identified model
-  cmd = Quote(self) + " tune --model " + Quote(out + "/identify/fit.yaml") + " --controller " +
-        Quote(a.controller);
-  for (const auto& s : tune_files) cmd += " --scenario " + Quote(s);
-  cmd += " --budget " + std::to_string(a.budget) + " --seed " + std::to_string(a.seed) + threads +
-         " --out " + Quote(out + "/tune/tuned.yaml") + " --report " +
-         Quote(out + "/tune/report.json") + (a.no_plots ? "" : " --plots " + Quote(out + "/tune"));
-  const StageResult tu = RunStage("tune", cmd, out + "/tune/stdout.txt");
+  TuneArgs ta;
+  ta.model = ia.out;
+  ta.controller = a.controller;
+  ta.scenarios = tune_files;
+  ta.budget = a.budget;
+  ta.seed = a.seed;
+  ta.threads = nthreads;
+  ta.out = out + "/tune/tuned.yaml";
+  ta.report = out + "/tune/report.json";
+  if (!a.no_plots) ta.plots = out + "/tune";
+  cmd = "trms tune --model " + Quote(ta.model) + " --controller " + Quote(ta.controller);
+  for (const auto& s : ta.scenarios) cmd += " --scenario " + Quote(s);
+  cmd += " --budget " + std::to_string(ta.budget) + " --seed " + std::to_string(ta.seed) + threads +
+         " --out " + Quote(ta.out) + " --report " + Quote(ta.report) +
+         (ta.plots.empty() ? "" : " --plots " + Quote(ta.plots));
+  TuningResult tur;
+  const StageResult tu = RunStage("tune", cmd, out + "/tune/stdout.txt",
+                                  [&](std::ostream& o) { return RunTune(ta, o, &tur); });
   if (tu.exit_code != 0) {
     std::fprintf(stderr, "trms pipeline: tuning failed (exit %d): stopping\n", tu.exit_code);
     return kExitError;
   }
   // 3. validate on the identified model and over its uncertainty
-  cmd = Quote(self) + " validate --model " + Quote(out + "/identify/fit.yaml") + " --controller " +
-        Quote(out + "/tune/tuned.yaml") + " --baseline " + Quote(a.controller);
-  for (const auto& s : scenario_files) cmd += " --scenario " + Quote(s);
+  ValidateArgs va_args;
+  va_args.model = ia.out;
+  va_args.controller = ta.out;
+  va_args.baseline = a.controller;
+  va_args.scenarios = scenario_files;
   if (a.monte_carlo > 0) {
-    cmd += " --monte-carlo " + std::to_string(a.monte_carlo) + " --report-from " +
-           Quote(out + "/identify/report.json");
+    va_args.monte_carlo = a.monte_carlo;
+    va_args.report_from = ia.report;
   }
-  cmd += " --seed " + std::to_string(a.seed) + threads + " --out " + Quote(out + "/validate") +
+  va_args.seed = a.seed;
+  va_args.threads = nthreads;
+  va_args.out = out + "/validate";
+  va_args.no_plots = a.no_plots;
+  cmd = "trms validate --model " + Quote(va_args.model) + " --controller " +
+        Quote(va_args.controller) + " --baseline " + Quote(va_args.baseline);
+  for (const auto& s : va_args.scenarios) cmd += " --scenario " + Quote(s);
+  if (va_args.monte_carlo > 0) {
+    cmd += " --monte-carlo " + std::to_string(va_args.monte_carlo) + " --report-from " +
+           Quote(va_args.report_from);
+  }
+  cmd += " --seed " + std::to_string(va_args.seed) + threads + " --out " + Quote(va_args.out) +
          (a.no_plots ? " --no-plots" : "");
   MakeDirectories(out + "/validate");
-  const StageResult va = RunStage("validate", cmd, out + "/validate/stdout.txt");
+  ValidationReport var;
+  const StageResult va = RunStage("validate", cmd, out + "/validate/stdout.txt",
+                                  [&](std::ostream& o) { return RunValidate(va_args, o, &var); });
   if (va.exit_code == kExitError) {
     std::fprintf(stderr, "trms pipeline: validation could not run (exit 2)\n");
     return kExitError;
   }
 
-  // Summary.
-  const nlohmann::json idr = ReadJson(out + "/identify/report.json");
-  const nlohmann::json tur = ReadJson(out + "/tune/report.json");
-  const nlohmann::json var = ReadJson(out + "/validate/report.json");
+  // Summary, from the stages' results.
   std::ostringstream md, screen;
   md << "# trms pipeline\n\nidentify → tune → validate on `" << a.logs << "` (training: ";
   for (const auto& l : train) md << "`" << fs::path(l).filename().string() << "` ";
   md << "; held out: ";
   for (const auto& l : held_out) md << "`" << fs::path(l).filename().string() << "` ";
   md << ").\n\n| stage | wall time [s] | exit | outputs |\n|---|---|---|---|\n";
-  md << "| identify | " << Num(nlohmann::json(id.seconds), 3) << " | " << id.exit_code
+  md << "| identify | " << Num(id.seconds, 3) << " | " << id.exit_code
      << " | [fit.yaml](identify/fit.yaml), [report.json](identify/report.json), "
      << (a.no_plots ? "" : "[plots](identify/plots/)") << " |\n";
-  md << "| tune | " << Num(nlohmann::json(tu.seconds), 3) << " | " << tu.exit_code
+  md << "| tune | " << Num(tu.seconds, 3) << " | " << tu.exit_code
      << " | [tuned.yaml](tune/tuned.yaml), [report.json](tune/report.json)"
      << (a.no_plots ? "" : ", [convergence](tune/convergence.png)") << " |\n";
-  md << "| validate | " << Num(nlohmann::json(va.seconds), 3) << " | " << va.exit_code
+  md << "| validate | " << Num(va.seconds, 3) << " | " << va.exit_code
      << " | [report.md](validate/report.md), [report.json](validate/report.json) |\n\n";
 
+  const FitResult& fit = idr.fit;
   screen << "trms pipeline: " << out << "\n";
-  screen << "  identify  " << Num(nlohmann::json(id.seconds), 3) << " s: ";
-  if (idr.contains("solver")) {
-    screen << idr["solver"].value("iterations", 0) << " iterations, "
-           << idr["solver"].value("termination", std::string("?"));
-  }
-  if (idr.contains("unidentifiable")) screen << ", " << idr["unidentifiable"].size() << " unidentifiable";
-  screen << "\n";
+  screen << "  identify  " << Num(id.seconds, 3) << " s: " << fit.solver.iterations
+         << " iterations, " << fit.solver.termination << ", " << fit.unidentifiable.size()
+         << " unidentifiable\n";
   md << "## Identification\n\n";
-  if (idr.contains("fit_percent")) {
-    md << "| log | channel | fit % | RMSE |\n|---|---|---|---|\n";
-    for (const auto& [log, chans] : idr["fit_percent"].items()) {
-      std::string line;
-      for (const auto& [ch, v] : chans.items()) {
-        md << "| " << log << " | " << ch << " | " << Num(v) << " | "
-           << Num(idr["rmse"][log][ch]) << " |\n";
-        line += " " + ch + " " + Num(v, 3) + "%";
-      }
-      screen << "    fit " << log << ":" << line << "\n";
+  // Free-run scores by log and channel, in name order (as report.json lists them).
+  std::map<std::string, std::map<std::string, const ChannelScore*>> scores;
+  for (const LogValidation& v : idr.validation) {
+    auto& row = scores[v.name];
+    for (const ChannelScore& s : v.scores) row[StateName(s.channel)] = &s;
+  }
+  md << "| log | channel | fit % | RMSE |\n|---|---|---|---|\n";
+  for (const auto& [log, chans] : scores) {
+    std::string line;
+    for (const auto& [ch, s] : chans) {
+      md << "| " << log << " | " << ch << " | " << Num(s->fit_percent) << " | " << Num(s->rmse)
+         << " |\n";
+      line += " " + ch + " " + Num(s->fit_percent, 3) + "%";
     }
+    screen << "    fit " << log << ":" << line << "\n";
   }
-  if (idr.contains("unidentifiable") && !idr["unidentifiable"].empty()) {
-    md << "\nNot determined by the data (flagged, not trusted): " << idr["unidentifiable"].dump()
-       << "\n";
+  if (!fit.unidentifiable.empty()) {
+    md << "\nNot determined by the data (flagged, not trusted): [";
+    for (size_t k = 0; k < fit.unidentifiable.size(); ++k) {
+      md << (k ? "," : "") << '"' << ParameterTable()[fit.unidentifiable[k]].name << '"';
+    }
+    md << "]\n";
   }
-  md << "\n## Tuning\n\nObjective " << Num(tur["start_cost"]) << " → " << Num(tur["best_cost"])
-     << " (" << Num(tur["improvement_percent"], 3) << " % better) in " << tur["evaluations"]
-     << " evaluations, " << Num(tur["wall_seconds"], 3) << " s.\n\n";
+  md << "\n## Tuning\n\nObjective " << Num(tur.start_cost) << " → " << Num(tur.best_cost) << " ("
+     << Num(tur.improvement_percent, 3) << " % better) in " << tur.evaluations << " evaluations, "
+     << Num(tur.wall_seconds, 3) << " s.\n\n";
   if (!a.no_plots) md << "![convergence](tune/convergence.png)\n\n";
-  screen << "  tune      " << Num(nlohmann::json(tu.seconds), 3) << " s: objective "
-         << Num(tur["start_cost"]) << " -> " << Num(tur["best_cost"]) << " ("
-         << Num(tur["improvement_percent"], 3) << " %)\n";
-  md << "## Validation\n\nVerdict: **" << (var.value("all_passed", false) ? "PASS" : "FAIL")
+  screen << "  tune      " << Num(tu.seconds, 3) << " s: objective " << Num(tur.start_cost)
+         << " -> " << Num(tur.best_cost) << " (" << Num(tur.improvement_percent, 3) << " %)\n";
+  md << "## Validation\n\nVerdict: **" << (var.all_passed ? "PASS" : "FAIL")
      << "** — details in [validate/report.md](validate/report.md).\n\n";
   md << "| scenario | in tuning | RMSE after transient α_v [rad] (adaptive / baseline) | α_h "
         "(adaptive / baseline) | Monte-Carlo p95 α_v / α_h (adaptive) | verdict |\n"
         "|---|---|---|---|---|---|\n";
-  screen << "  validate  " << Num(nlohmann::json(va.seconds), 3) << " s: "
-         << (var.value("all_passed", false) ? "PASS" : "FAIL") << "\n";
+  screen << "  validate  " << Num(va.seconds, 3) << " s: " << (var.all_passed ? "PASS" : "FAIL")
+         << "\n";
   std::set<std::string> tuned_on;
   for (const auto& f : tune_files) tuned_on.insert(fs::path(f).stem().string());
-  for (const auto& item : var["scenarios"].items()) {
-    // (No structured binding: C++17 lambdas cannot capture one.)
-    const std::string name = item.key();
-    const nlohmann::json& s = item.value();
+  std::map<std::string, const ScenarioValidation*> by_name;
+  for (const ScenarioValidation& sv : var.scenarios) by_name[sv.scenario.name] = &sv;
+  for (const auto& [name, sv] : by_name) {
     // A failed run has no metrics: show its status instead of a number.
-    auto rmse = [&](const char* c, const char* ch) -> std::string {
-      if (!s.contains(c)) return "n/a";
-      if (s[c].value("status", std::string()) != "success") return s[c].value("status", std::string("failed"));
-      return Num(s[c]["rmse_after_transient"][ch]);
+    auto rmse = [&, sv = sv](const char* c, const char* ch) -> std::string {
+      const ControllerValidation* cv = FindRun(*sv, c);
+      if (!cv) return "n/a";
+      if (cv->run.status != ClosedLoopStatus::kSuccess) return ClosedLoopStatusName(cv->run.status);
+      return Num(*MetricValue(cv->run, "rmse_after_transient", ch));
     };
-    auto p95 = [&](const char* ch) -> std::string {
-      const auto& mc = s["rh_lqr"]["monte_carlo"];
-      if (!mc.is_object() || !mc["metrics"].contains("rmse_after_transient")) return "—";
-      return Num(mc["metrics"]["rmse_after_transient"][ch]["p95"]);
+    auto p95 = [&, sv = sv](const char* ch) -> std::string {
+      const ControllerValidation* cv = FindRun(*sv, "rh_lqr");
+      if (!cv || !cv->monte_carlo) return "—";
+      const auto it = cv->monte_carlo->metrics.find("rmse_after_transient");
+      if (it == cv->monte_carlo->metrics.end()) return "—";
+      const auto jt = it->second.find(ch);
+      return jt == it->second.end() ? "n/a" : Num(jt->second.p95);
     };
     const bool seen = tuned_on.count(name) > 0;
     md << "| " << name << " | " << (seen ? "yes" : "**no (unseen)**") << " | "
        << rmse("rh_lqr", "alpha_v") << " / " << rmse("lqr_hover", "alpha_v") << " | "
        << rmse("rh_lqr", "alpha_h") << " / " << rmse("lqr_hover", "alpha_h") << " | "
        << p95("alpha_v") << " / " << p95("alpha_h") << " | "
-       << (s.value("passed", false) ? "pass" : "**fail**") << " |\n";
+       << (sv->passed ? "pass" : "**fail**") << " |\n";
     char line[240];
     std::snprintf(line, sizeof line,
                   "    %-15s %-7s rmse_at alpha_v %-9s (baseline %-9s) alpha_h %-9s (baseline %-9s) %s\n",
                   name.c_str(), seen ? "tuned" : "unseen", rmse("rh_lqr", "alpha_v").c_str(),
                   rmse("lqr_hover", "alpha_v").c_str(), rmse("rh_lqr", "alpha_h").c_str(),
-                  rmse("lqr_hover", "alpha_h").c_str(), s.value("passed", false) ? "pass" : "FAIL");
+                  rmse("lqr_hover", "alpha_h").c_str(), sv->passed ? "pass" : "FAIL");
     screen << line;
   }
-  for (const auto& [name, s] : var["scenarios"].items()) {
+  for (const auto& [name, sv] : by_name) {
     if (!a.no_plots) md << "\n![" << name << "](validate/" << name << "_tracking.png)\n";
   }
   md << "\n";

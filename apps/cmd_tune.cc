@@ -2,10 +2,12 @@
 // simulation-in-the-loop CMA-ES; threads on one machine, ranks over MPI.
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 
 #include "cli_util.h"
 #include "commands.h"
+#include "stages.h"
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/tune_mpi.h"
@@ -15,17 +17,6 @@
 namespace trms::app {
 
 namespace {
-struct TuneArgs {
-  std::string model, controller, report_from, out, report, plots, cost = "ise",
-                                                               robust_stat = "mean";
-  std::string q_min, q_max, r_min, r_max, mu_range, gamma_range;
-  std::vector<std::string> scenarios;
-  int64_t budget = 1500;
-  double time_limit = 0, effort_weight = 0, sigma0 = 0.1;
-  int threads = 0, robust = 0, population = 0, restarts = 0;
-  uint64_t seed = 1;
-  bool mpi = false, quiet = false;
-};
 
 void ParseBounds(const std::string& flag, const std::string& text, int n, double* out_log10) {
   if (text.empty()) return;
@@ -55,7 +46,9 @@ std::string Clock(double s) {
   return buf;
 }
 
-int RunTune(const TuneArgs& a) {
+}  // namespace
+
+int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
   MpiSession mpi;
   if (a.mpi) mpi = MpiBegin();
   const bool root = mpi.rank == 0;
@@ -126,24 +119,25 @@ int RunTune(const TuneArgs& a) {
       throw;
     }
     if (a.mpi) MpiStopWorkers();
+    if (result_out) *result_out = r;
     SaveControllerConfig(a.out, r.best,
                          {"Tuned by trms tune from " + a.controller + " (objective " +
                               FormatDouble(r.start_cost) + " -> " + FormatDouble(r.best_cost) +
                               ", " + std::to_string(r.evaluations) + " evaluations, seed " +
                               std::to_string(a.seed) + ")"});
     WriteTuningReport(r, a.report, a.plots);
-    std::printf("trms tune: objective %.6g -> %.6g (%.1f %% better) in %lld evaluations, %.1f s "
+    Print(out, "trms tune: objective %.6g -> %.6g (%.1f %% better) in %lld evaluations, %.1f s "
                 "(%s)\n",
                 r.start_cost, r.best_cost, r.improvement_percent,
                 static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
     for (size_t i = 0; i < r.best_metrics.size(); ++i) {
       const ScenarioCost& s0 = r.start_metrics[i];
       const ScenarioCost& s1 = r.best_metrics[i];
-      std::printf("  %-12s rmse after transient alpha_v %.4g -> %.4g rad, alpha_h %.4g -> %.4g rad\n",
+      Print(out, "  %-12s rmse after transient alpha_v %.4g -> %.4g rad, alpha_h %.4g -> %.4g rad\n",
                   s1.scenario.c_str(), s0.rmse_after[0], s1.rmse_after[0], s0.rmse_after[1],
                   s1.rmse_after[1]);
     }
-    std::printf("  tuned controller: %s%s%s\n", a.out.c_str(),
+    Print(out, "  tuned controller: %s%s%s\n", a.out.c_str(),
                 a.report.empty() ? "" : ", report: ", a.report.c_str());
     if (a.mpi) {
       MpiBroadcastInt(kExitOk);
@@ -154,7 +148,6 @@ int RunTune(const TuneArgs& a) {
   }
   return rc;
 }
-}  // namespace
 
 void RegisterTune(CLI::App& app, CommandRegistry& registry) {
   auto a = std::make_shared<TuneArgs>();
@@ -198,7 +191,7 @@ void RegisterTune(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--report", a->report, "Tuning report (JSON)");
   sub->add_option("--plots", a->plots, "Folder for the convergence plot");
   sub->add_flag("--quiet", a->quiet, "No progress on stderr");
-  registry.Add(sub, [a]() { return RunTune(*a); });
+  registry.Add(sub, [a]() { return RunTune(*a, std::cout); });
 }
 
 }  // namespace trms::app

@@ -4,27 +4,19 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <memory>
 
+#include "cli_util.h"
 #include "commands.h"
+#include "stages.h"
 #include "trms/errors.h"
 #include "trms/tracking_validation.h"
 #include "trms/validation_report.h"
 
 namespace trms::app {
 
-namespace {
-struct ValidateArgs {
-  std::string model, controller, plant, report_from, out, baseline;
-  std::vector<std::string> scenarios;
-  int monte_carlo = 0;
-  int threads = 0;
-  uint64_t seed = 1;
-  bool no_plots = false;
-  bool quiet = false;
-};
-
-int RunValidate(const ValidateArgs& a) {
+int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* result_out) {
   const Parameters model = LoadParameters(a.model);
   const ControllerConfig config = LoadControllerConfig(a.controller);
   std::vector<Scenario> scenarios;
@@ -67,10 +59,11 @@ int RunValidate(const ValidateArgs& a) {
   ValidationReport named = report;
   named.model_source = a.model;
   named.controller_source = a.controller;
+  if (result_out) *result_out = named;
   const auto files = WriteValidationOutputs(named, a.out, !a.no_plots);
-  std::printf("trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
+  Print(out, "trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
               ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
-  std::printf("  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
+  Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
               "rmse_at(α_v)", "rmse_at(α_h)", "verdict");
   for (const auto& sv : report.scenarios) {
     for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
@@ -82,20 +75,19 @@ int RunValidate(const ValidateArgs& a) {
       char vs[32] = "-", hs[32] = "-";
       if (ok && std::isfinite(*v)) std::snprintf(vs, sizeof vs, "%.5g", *v);
       if (ok && std::isfinite(*h)) std::snprintf(hs, sizeof hs, "%.5g", *h);
-      std::printf("  %-14s %-10s %-9s %12s %12s %s\n", sv.scenario.name.c_str(),
+      Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", sv.scenario.name.c_str(),
                   cv->run.controller.c_str(), ok ? "ok" : ClosedLoopStatusName(cv->run.status),
                   vs, hs, cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
       if (!cv->run.passed) {
-        for (const auto& f : cv->run.threshold_failures) std::printf("      %s\n", f.c_str());
+        for (const auto& f : cv->run.threshold_failures) Print(out, "      %s\n", f.c_str());
       }
     }
   }
-  std::printf("  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
+  Print(out, "  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
               files.size());
-  std::printf("  verdict: %s\n", report.all_passed ? "PASS" : "FAIL");
+  Print(out, "  verdict: %s\n", report.all_passed ? "PASS" : "FAIL");
   return report.all_passed ? kExitOk : kExitFailed;
 }
-}  // namespace
 
 void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
   auto a = std::make_shared<ValidateArgs>();
@@ -121,7 +113,7 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");
   sub->add_flag("--quiet", a->quiet, "No progress on stderr");
-  registry.Add(sub, [a]() { return RunValidate(*a); });
+  registry.Add(sub, [a]() { return RunValidate(*a, std::cout); });
 }
 
 }  // namespace trms::app
