@@ -85,6 +85,27 @@ TEST(PipelineCli, BadFoldersAndFlagsExitTwo) {
   }
 }
 
+// The stages run in-process: a stage's bad input is the subcommand's error line
+// and exit 2, the pipeline stops there, and the stage's stdout summary is kept
+// in its stdout.txt (here: identify with a parameter file outside the domain).
+TEST(PipelineCli, AFailingStageIsTheSubcommandsErrorAndStopsThePipeline) {
+  TempDir dir;
+  const std::string bad = dir.Write(
+      "bad.yaml", Slurp(kModel).replace(Slurp(kModel).find("\na1:"), 4, "\na1: -1 #"));
+  const auto r = RunTrms("pipeline --logs " + SourcePath("data/logs") + " --params " + bad +
+                             " --no-plots --out " + dir.File("out"),
+                         dir);
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("== trms pipeline: identify"));
+  EXPECT_THAT(r.err, HasSubstr("trms: error: "));
+  EXPECT_THAT(r.err, HasSubstr("bad.yaml"));
+  EXPECT_THAT(r.err, HasSubstr("identification failed (exit 2): stopping"));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("== trms pipeline: tune")));
+  EXPECT_TRUE(fs::exists(dir.File("out/identify/stdout.txt")));
+  EXPECT_FALSE(fs::exists(dir.File("out/identify/fit.yaml")));
+  EXPECT_FALSE(fs::exists(dir.File("out/summary.md")));
+}
+
 // Every subcommand that reads a file: a missing file, a folder where a file is
 // expected (unreadable as a file) and an empty file exit 2 naming the path,
 // and write no output.
