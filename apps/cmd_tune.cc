@@ -127,18 +127,18 @@ int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
                               std::to_string(a.seed) + ")"});
     WriteTuningReport(r, a.report, a.plots);
     Print(out, "trms tune: objective %.6g -> %.6g (%.1f %% better) in %lld evaluations, %.1f s "
-                "(%s)\n",
-                r.start_cost, r.best_cost, r.improvement_percent,
-                static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
+          "(%s)\n",
+          r.start_cost, r.best_cost, r.improvement_percent,
+          static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
     for (size_t i = 0; i < r.best_metrics.size(); ++i) {
       const ScenarioCost& s0 = r.start_metrics[i];
       const ScenarioCost& s1 = r.best_metrics[i];
       Print(out, "  %-12s rmse after transient alpha_v %.4g -> %.4g rad, alpha_h %.4g -> %.4g rad\n",
-                  s1.scenario.c_str(), s0.rmse_after[0], s1.rmse_after[0], s0.rmse_after[1],
-                  s1.rmse_after[1]);
+            s1.scenario.c_str(), s0.rmse_after[0], s1.rmse_after[0], s0.rmse_after[1],
+            s1.rmse_after[1]);
     }
     Print(out, "  tuned controller: %s%s%s\n", a.out.c_str(),
-                a.report.empty() ? "" : ", report: ", a.report.c_str());
+          a.report.empty() ? "" : ", report: ", a.report.c_str());
     if (a.mpi) {
       MpiBroadcastInt(kExitOk);
       MpiEnd();

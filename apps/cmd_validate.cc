@@ -62,9 +62,9 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   if (result_out) *result_out = named;
   const auto files = WriteValidationOutputs(named, a.out, !a.no_plots);
   Print(out, "trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
-              ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
+        ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
   Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
-              "rmse_at(α_v)", "rmse_at(α_h)", "verdict");
+        "rmse_at(α_v)", "rmse_at(α_h)", "verdict");
   for (const auto& sv : report.scenarios) {
     for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
@@ -76,15 +76,15 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
       if (ok && std::isfinite(*v)) std::snprintf(vs, sizeof vs, "%.5g", *v);
       if (ok && std::isfinite(*h)) std::snprintf(hs, sizeof hs, "%.5g", *h);
       Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", sv.scenario.name.c_str(),
-                  cv->run.controller.c_str(), ok ? "ok" : ClosedLoopStatusName(cv->run.status),
-                  vs, hs, cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
+            cv->run.controller.c_str(), ok ? "ok" : ClosedLoopStatusName(cv->run.status),
+            vs, hs, cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
       if (!cv->run.passed) {
         for (const auto& f : cv->run.threshold_failures) Print(out, "      %s\n", f.c_str());
       }
     }
   }
   Print(out, "  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
-              files.size());
+        files.size());
   Print(out, "  verdict: %s\n", report.all_passed ? "PASS" : "FAIL");
   return report.all_passed ? kExitOk : kExitFailed;
 }
