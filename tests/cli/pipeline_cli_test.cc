@@ -93,7 +93,8 @@ TEST(PipelineCli, AFailingStageIsTheSubcommandsErrorAndStopsThePipeline) {
   const std::string bad = dir.Write(
       "bad.yaml", Slurp(kModel).replace(Slurp(kModel).find("\na1:"), 4, "\na1: -1 #"));
   const auto r = RunTrms("pipeline --logs " + SourcePath("data/logs") + " --params " + bad +
-                             " --no-plots --out " + dir.File("out"),
+                             " --controller " + kController + " --scenarios " +
+                             SourcePath("data/scenarios") + " --no-plots --out " + dir.File("out"),
                          dir);
   EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
   EXPECT_THAT(r.err, HasSubstr("== trms pipeline: identify"));
