@@ -2,9 +2,12 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <sstream>
+#include <thread>
 
 #include "trms/errors.h"
+#include "trms/io.h"
 
 namespace trms::app {
 
@@ -40,6 +43,55 @@ std::string ReplaceExtension(const std::string& path, const std::string& ext) {
   const size_t dot = path.find_last_of('.');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + ext;
   return path.substr(0, dot) + ext;
+}
+
+CLI::Validator SeedValidator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const std::string kMax = "18446744073709551615";
+        bool digits = !text.empty() && text.size() <= kMax.size();
+        for (char c : text) digits = digits && c >= '0' && c <= '9';
+        if (!digits || (text.size() == kMax.size() && text > kMax)) {
+          return "'" + Printable(text) + "' is not an integer in [0, 2^64 - 1]";
+        }
+        return std::string();
+      },
+      "SEED in [0, 2^64)", "seed");
+}
+
+int ClampThreads(const std::string& flag, long long requested) {
+  if (requested < 0) {
+    throw InputError(flag + " " + std::to_string(requested) + ": must be >= 0 (0: every core)");
+  }
+  const unsigned hw_raw = std::thread::hardware_concurrency();
+  const long long hw = hw_raw > 0 ? hw_raw : 1;
+  if (requested == 0) return static_cast<int>(hw);
+  if (requested > hw) {
+    std::fprintf(stderr, "trms: %s %lld: this machine has %lld hardware threads; using %lld\n",
+                 flag.c_str(), requested, hw, hw);
+    return static_cast<int>(hw);
+  }
+  return static_cast<int>(requested);
+}
+
+int CheckCount(const std::string& flag, long long n, long long limit) {
+  if (n < 0 || n > limit) {
+    throw InputError(flag + " " + std::to_string(n) + ": must be in [0, " + std::to_string(limit) +
+                     "]");
+  }
+  return static_cast<int>(n);
+}
+
+void AddScenarioInputs(const Scenario& s, OutputPlan* plan) {
+  plan->Input("--scenario", s.source);
+  plan->Input(s.source + " plant", s.plant_path);
+  for (const Signal* group : {s.reference, s.disturbance}) {
+    for (int i = 0; i < 2; ++i) {
+      for (const SignalTerm& t : group[i].terms()) {
+        if (t.type == SignalTermType::kCsv) plan->Input(s.source + " csv term", t.file);
+      }
+    }
+  }
 }
 
 }  // namespace trms::app

@@ -4,7 +4,11 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "trms/model.h"
+#include "trms/output_policy.h"
+#include "trms/scenario.h"
 
 namespace trms::app {
 
@@ -16,5 +20,25 @@ StateVector ParseState(const std::string& flag, const std::string& text);
 
 // Replaces the extension of `path` (".csv") with `ext` (".png").
 std::string ReplaceExtension(const std::string& path, const std::string& ext);
+
+// A --threads value: negative is an error (InputError naming the flag); 0
+// means every core; more than the hardware has is clamped to it, saying so on
+// stderr (more threads than cores only cost memory and time).
+int ClampThreads(const std::string& flag, long long requested);
+
+// A --monte-carlo style count: 0 <= n <= limit, else InputError naming the
+// flag and the limit.
+int CheckCount(const std::string& flag, long long n, long long limit);
+
+// Validates a --seed: a decimal integer in [0, 2^64) (CLI11 alone would turn
+// -1 or 2^64 into 2^64 - 1 silently).
+CLI::Validator SeedValidator();
+
+// The largest --monte-carlo N (plants drawn): README "Exit codes and outputs".
+constexpr long long kMaxMonteCarlo = 100000;
+
+// Adds a scenario's file and every file it refers to (plant, csv terms) to
+// the inputs of `plan`, so no output can replace them.
+void AddScenarioInputs(const Scenario& s, OutputPlan* plan);
 
 }  // namespace trms::app

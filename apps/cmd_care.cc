@@ -8,6 +8,7 @@
 #include "trms/care.h"
 #include "trms/care_io.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 
 namespace trms::app {
 
@@ -19,6 +20,10 @@ struct CareArgs {
 };
 
 int RunCare(const CareArgs& a) {
+  OutputPlan plan;
+  plan.Input("--in", a.in);
+  plan.File("--out", a.out);
+  plan.Check();
   const CareProblem p = LoadCareProblem(a.in);
   CareOptions options;
   options.balance = !a.no_balance;

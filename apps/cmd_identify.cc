@@ -19,6 +19,7 @@
 #include "trms/fit_report.h"
 #include "trms/identify.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 #include "trms/parameters.h"
 #include "trms/plot.h"
 
@@ -72,14 +73,6 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
   }
 }
 
-void RequireWritableParent(const std::string& flag, const std::string& path) {
-  namespace fs = std::filesystem;
-  const fs::path parent = fs::path(path).parent_path();
-  if (!parent.empty() && !fs::is_directory(parent)) {
-    throw InputError(flag + " " + path + ": folder " + parent.string() + " does not exist");
-  }
-}
-
 int RunIdentify(const IdentifyArgs& a) {
   // --- Inputs (every check before the fit) ---------------------------------
   const Parameters start = LoadParameters(a.params);
@@ -92,7 +85,7 @@ int RunIdentify(const IdentifyArgs& a) {
   IdentifyOptions o;
   o.fit.segment_seconds = a.segment;
   o.fit.substeps = a.substeps;
-  o.fit.num_threads = a.threads;
+  o.fit.num_threads = ClampThreads("--threads", a.threads);
   o.fit.max_iterations = a.max_iterations;
   o.fit.loss = ParseLossType(a.loss);
   o.fit.loss_scale = a.loss_scale;
@@ -110,8 +103,14 @@ int RunIdentify(const IdentifyArgs& a) {
   std::string why;
   if (!o.IsValid(&why)) throw InputError("identify: " + why);
 
-  RequireWritableParent("--out", a.out);
-  if (!a.report.empty()) RequireWritableParent("--report", a.report);
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  for (const std::string& p : a.logs) plan.Input("--log", p);
+  for (const std::string& p : a.validate) plan.Input("--validate", p);
+  plan.File("--out", a.out);
+  plan.File("--report", a.report);
+  plan.Folder("--plots", a.plots);
+  plan.Check();
   if (!a.plots.empty() && !GnuplotAvailable()) {
     throw InputError("--plots: gnuplot not found on PATH (scripts/setup.sh installs gnuplot-nox)");
   }
@@ -153,23 +152,21 @@ int RunIdentify(const IdentifyArgs& a) {
   ctx.train_paths = a.logs;
   ctx.validate_paths = a.validate;
   std::fputs(IdentifyReportText(result, o).c_str(), stdout);
+  OutputTransaction outputs;  // every output, or none
   if (!result.ok) {
     if (!a.report.empty()) {
       WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
+      outputs.Commit();
       std::printf("  report (status failed): %s\n", a.report.c_str());
     }
     std::fprintf(stderr, "trms identify: fit failed: %s (no %s written)\n", result.message.c_str(),
                  a.out.c_str());
     return kExitFailed;
   }
-  if (!a.plots.empty()) {
-    for (const std::string& png : WriteIdentifyPlots(result, train, validate, a.plots)) {
-      std::printf("  plot: %s\n", png.c_str());
-    }
-  }
+  std::vector<std::string> pngs;
+  if (!a.plots.empty()) pngs = WriteIdentifyPlots(result, train, validate, a.plots);
   if (!a.report.empty()) {
     WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
-    std::printf("  report: %s\n", a.report.c_str());
   }
   std::vector<std::string> header = {"Fitted by trms identify from " + a.params + " and the logs:"};
   for (const std::string& p : a.logs) header.push_back("  " + p);
@@ -189,6 +186,9 @@ int RunIdentify(const IdentifyArgs& a) {
   }
   if (!a.report.empty()) header.push_back("Standard errors and validation: " + a.report);
   SaveParameters(a.out, result.fit.estimate, header);
+  outputs.Commit();
+  for (const std::string& png : pngs) std::printf("  plot: %s\n", png.c_str());
+  if (!a.report.empty()) std::printf("  report: %s\n", a.report.c_str());
   std::printf("  parameters: %s\n", a.out.c_str());
   return kExitOk;
 }

@@ -21,9 +21,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 
 namespace trms::app {
 
@@ -109,8 +111,6 @@ std::string Num(const nlohmann::json& j, int prec = 4) {
 
 int RunPipeline(const PipelineArgs& a) {
   const std::string self = SelfExe();
-  MakeDirectories(a.out);
-  const std::string out = fs::absolute(a.out).string();
   const std::vector<std::string> train = Glob(a.logs, a.train_glob);
   const std::vector<std::string> held_out = Glob(a.logs, a.validate_glob);
   if (train.empty()) {
@@ -128,8 +128,20 @@ int RunPipeline(const PipelineArgs& a) {
       tune_files.push_back(f);
     }
   }
-  const unsigned hw = std::thread::hardware_concurrency();
-  const int nthreads = a.threads > 0 ? a.threads : static_cast<int>(hw > 0 ? hw : 1);
+  // The output folder as a whole (output_policy.h): locked, written into a
+  // fresh sibling and swapped in only when the run completes, so a failed or
+  // interrupted run leaves the previous folder intact.
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  plan.Input("--controller", a.controller);
+  plan.Input("--logs", a.logs);
+  plan.Input("--scenarios", a.scenarios);
+  plan.WholeFolder("--out", a.out);
+  plan.Check();
+  OutputFolder folder("--out", a.out, "pipeline", "summary.md");
+  const std::string out = folder.staging();
+  const int nthreads = ClampThreads("--threads", a.threads);
+  CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   const std::string threads = " --threads " + std::to_string(nthreads);
   const std::string plots = a.no_plots ? "" : " --plots " + Quote(out + "/identify/plots");
   MakeDirectories(out + "/identify");
@@ -168,8 +180,12 @@ int RunPipeline(const PipelineArgs& a) {
   }
   cmd += " --seed " + std::to_string(a.seed) + threads + " --out " + Quote(out + "/validate") +
          (a.no_plots ? " --no-plots" : "");
-  MakeDirectories(out + "/validate");
-  const StageResult va = RunStage("validate", cmd, out + "/validate/stdout.txt");
+  // The validate stage swaps its own --out folder in: its log is moved into it after.
+  const StageResult va = RunStage("validate", cmd, out + "/.validate_stdout.txt");
+  {
+    std::error_code ec;
+    fs::rename(out + "/.validate_stdout.txt", out + "/validate/stdout.txt", ec);
+  }
   if (va.exit_code == kExitError) {
     std::fprintf(stderr, "trms pipeline: validation could not run (exit 2)\n");
     return kExitError;
@@ -194,7 +210,7 @@ int RunPipeline(const PipelineArgs& a) {
   md << "| validate | " << Num(nlohmann::json(va.seconds), 3) << " | " << va.exit_code
      << " | [report.md](validate/report.md), [report.json](validate/report.json) |\n\n";
 
-  screen << "trms pipeline: " << out << "\n";
+  screen << "trms pipeline: " << folder.target() << "\n";
   screen << "  identify  " << Num(nlohmann::json(id.seconds), 3) << " s: ";
   if (idr.contains("solver")) {
     screen << idr["solver"].value("iterations", 0) << " iterations, "
@@ -269,7 +285,8 @@ int RunPipeline(const PipelineArgs& a) {
   }
   md << "\n";
   WriteFileAtomically(out + "/summary.md", md.str());
-  screen << "  summary: " << out << "/summary.md\n";
+  folder.Commit();
+  screen << "  summary: " << folder.target() << "/summary.md\n";
   std::fputs(screen.str().c_str(), stdout);
   return va.exit_code == 0 ? kExitOk : kExitFailed;
 }
@@ -294,7 +311,8 @@ void RegisterPipeline(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--monte-carlo", a->monte_carlo,
                   "Plants drawn from the fit's uncertainty in the validation (0: none)")
       ->capture_default_str();
-  sub->add_option("--seed", a->seed, "Seed (tuning, Monte-Carlo)")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed (tuning, Monte-Carlo)")->check(SeedValidator())
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");

@@ -21,6 +21,13 @@ struct SimulateArgs {
 };
 
 int RunSimulate(const SimulateArgs& a) {
+  const std::string plot = a.plot.empty() ? ReplaceExtension(a.out, ".png") : a.plot;
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  plan.Input("--inputs", a.inputs);
+  plan.File("--out", a.out);
+  if (!a.no_plot) plan.File(a.plot.empty() ? "--plot (default)" : "--plot", plot);
+  plan.Check();
   const Parameters params = LoadParameters(a.params);
   Log inputs;
   std::string source;
@@ -67,14 +74,14 @@ int RunSimulate(const SimulateArgs& a) {
   xo.noise_seed = a.seed;
   if (!a.columns.empty()) xo.columns = ParseStateColumns(a.columns);
   const Log log = SimulateExperiment(params, x0, inputs, xo);
+  // The log and its plot, both or neither.
+  OutputTransaction outputs;
   WriteLog(a.out, log);
-  std::string plot = a.plot.empty() ? ReplaceExtension(a.out, ".png") : a.plot;
+  if (!a.no_plot) PlotLog(log, a.out, plot, "trms simulate: " + source + " (" + a.params + ")");
+  outputs.Commit();
   std::printf("trms simulate: %s, %zu rows over %.3f s -> %s\n", source.c_str(), log.size(),
               log.t.back() - log.t.front(), a.out.c_str());
-  if (!a.no_plot) {
-    PlotLog(log, a.out, plot, "trms simulate: " + source + " (" + a.params + ")");
-    std::printf("  plot: %s\n", plot.c_str());
-  }
+  if (!a.no_plot) std::printf("  plot: %s\n", plot.c_str());
   return kExitOk;
 }
 }  // namespace
@@ -96,6 +103,7 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--dt", args->dt, "Sample time [s] (excitation)")->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the excitation and the noise")
+      ->check(SeedValidator())
       ->capture_default_str();
   sub->add_option("--amplitude-m", args->amplitude_m,
                   "Main torque excitation amplitude [N m] (default 0.005)");

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 #include "trms/tune_mpi.h"
 #include "trms/tuning.h"
 
@@ -47,109 +48,151 @@ void ParseRange(const std::string& flag, const std::string& text, double* lo, do
   *hi = v[1];
 }
 
+// m:ss (h:mm:ss past an hour); "--:--" when unknown or beyond 100 days (an
+// ETA of a huge budget must not overflow an int).
 std::string Clock(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%d:%02d", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  if (!std::isfinite(s) || s < 0 || s > 100.0 * 86400) return "--:--";
+  const long long t = static_cast<long long>(s);
+  char buf[48];
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", t / 3600, (t / 60) % 60, t % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%lld:%02lld", t / 60, t % 60);
+  }
   return buf;
+}
+
+// The outputs and the summary of a finished tuning. When no evaluation
+// succeeded, nothing was tuned: exit 1 and no controller is written.
+int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r) {
+  bool any_success = false;
+  for (const ScenarioCost& s : r.best_metrics) any_success = any_success || s.ok;
+  if (!any_success) {
+    std::fprintf(stderr,
+                 "trms tune: failed: the best candidate's closed loop failed on every "
+                 "scenario: nothing tuned, %s not written\n",
+                 a.out.c_str());
+    for (const ScenarioCost& s : r.start_metrics) {
+      if (!s.ok) {
+        std::fprintf(stderr, "  %s: %s\n", s.scenario.c_str(), s.failure.c_str());
+      }
+    }
+    return kExitFailed;
+  }
+  OutputTransaction outputs;  // the controller, the report and the plot, or none
+  SaveControllerConfig(a.out, r.best,
+                       {"Tuned by trms tune from " + a.controller + " (objective " +
+                            FormatDouble(r.start_cost) + " -> " + FormatDouble(r.best_cost) + ", " +
+                            std::to_string(r.evaluations) + " evaluations, seed " +
+                            std::to_string(a.seed) + ")"});
+  WriteTuningReport(r, a.report, a.plots);
+  outputs.Commit();
+  std::printf("trms tune: objective %.6g -> %.6g (%.1f %% better) in %lld evaluations, %.1f s "
+              "(%s)\n",
+              r.start_cost, r.best_cost, r.improvement_percent,
+              static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
+  auto rmse = [](const ScenarioCost& s, int ch) {
+    if (!s.ok) return std::string("failed");
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.4g", s.rmse_after[ch]);
+    return std::string(buf);
+  };
+  for (size_t i = 0; i < r.best_metrics.size(); ++i) {
+    const ScenarioCost& s0 = r.start_metrics[i];
+    const ScenarioCost& s1 = r.best_metrics[i];
+    std::printf("  %-12s rmse after transient alpha_v %s -> %s rad, alpha_h %s -> %s rad\n",
+                s1.scenario.c_str(), rmse(s0, 0).c_str(), rmse(s1, 0).c_str(),
+                rmse(s0, 1).c_str(), rmse(s1, 1).c_str());
+  }
+  std::printf("  tuned controller: %s%s%s\n", a.out.c_str(),
+              a.report.empty() ? "" : ", report: ", a.report.c_str());
+  return kExitOk;
 }
 
 int RunTune(const TuneArgs& a) {
   MpiSession mpi;
   if (a.mpi) mpi = MpiBegin();
   const bool root = mpi.rank == 0;
-  int rc = kExitOk;
+  const Parameters model = LoadParameters(a.model);
+  const ControllerConfig start = LoadControllerConfig(a.controller);
+  std::vector<Scenario> scenarios;
+  for (const auto& s : a.scenarios) scenarios.push_back(LoadScenario(s));
+  // Every output checked before any work (README "Exit codes and outputs").
+  OutputPlan plan;
+  plan.Input("--model", a.model);
+  plan.Input("--controller", a.controller);
+  plan.Input("--report-from", a.report_from);
+  for (const Scenario& s : scenarios) AddScenarioInputs(s, &plan);
+  plan.File("--out", a.out);
+  plan.File("--report", a.report);
+  plan.Folder("--plots", a.plots);
+  plan.Check();
+  TuningOptions o;
+  o.budget = a.budget;
+  o.time_limit_s = a.time_limit;
+  o.threads = ClampThreads("--threads", a.threads);
+  for (const Scenario& s : scenarios) CheckScenarioSteps(s, start.delta, a.controller);
+  o.seed = a.seed;
+  o.effort_weight = a.effort_weight;
+  o.sigma0 = a.sigma0;
+  o.population = a.population;
+  o.restarts = a.restarts;
+  o.robust = a.robust;
+  if (a.cost == "iae") o.cost = TrackingCost::kIae;
+  else if (a.cost != "ise") throw InputError("--cost: '" + a.cost + "' (expected ise or iae)");
+  if (a.robust_stat == "worst") o.robust_statistic = RobustStatistic::kWorst;
+  else if (a.robust_stat != "mean") {
+    throw InputError("--robust-stat: '" + a.robust_stat + "' (expected mean or worst)");
+  }
+  if (!a.report_from.empty()) o.distribution = LoadPlantDistribution(a.report_from);
+  LoadTuningBounds(a.controller, &o.bounds);  // the file's section; flags override it
+  ParseBounds("--q-min", a.q_min, kNx, o.bounds.log10_q_lower);
+  ParseBounds("--q-max", a.q_max, kNx, o.bounds.log10_q_upper);
+  ParseBounds("--r-min", a.r_min, kNu, o.bounds.log10_r_lower);
+  ParseBounds("--r-max", a.r_max, kNu, o.bounds.log10_r_upper);
+  ParseRange("--mu-range", a.mu_range, &o.bounds.mu_lower, &o.bounds.mu_upper);
+  ParseRange("--gamma-range", a.gamma_range, &o.bounds.gamma_lower, &o.bounds.gamma_upper);
+  if (scenarios.empty()) throw InputError("tune: no scenario given (--scenario S.yaml)");
+  TuningOptions resolved = o;
+  resolved.bounds.Resolve(start);
+  std::string why;
+  if (!resolved.IsValid(&why)) throw InputError(why);
+  const std::vector<Parameters> plants = TuningPlants(resolved);
+  const CandidateFunction cost = [&](const Eigen::VectorXd& z) {
+    return CandidateCost(model, start, scenarios, plants, resolved, z);
+  };
+  if (a.mpi && !root) {
+    MpiServeWorker(cost, o.threads);
+    const int rc = MpiBroadcastInt(0);
+    MpiEnd();
+    return rc;
+  }
+  GenerationEvaluator evaluator;
+  if (a.mpi) evaluator = MpiGenerationEvaluator(cost, o.threads);
+  TuningResult r;
   try {
-    const Parameters model = LoadParameters(a.model);
-    const ControllerConfig start = LoadControllerConfig(a.controller);
-    std::vector<Scenario> scenarios;
-    for (const auto& s : a.scenarios) scenarios.push_back(LoadScenario(s));
-    TuningOptions o;
-    o.budget = a.budget;
-    o.time_limit_s = a.time_limit;
-    o.threads = a.threads;
-    o.seed = a.seed;
-    o.effort_weight = a.effort_weight;
-    o.sigma0 = a.sigma0;
-    o.population = a.population;
-    o.restarts = a.restarts;
-    o.robust = a.robust;
-    if (a.cost == "iae") o.cost = TrackingCost::kIae;
-    else if (a.cost != "ise") throw InputError("--cost: '" + a.cost + "' (expected ise or iae)");
-    if (a.robust_stat == "worst") o.robust_statistic = RobustStatistic::kWorst;
-    else if (a.robust_stat != "mean") {
-      throw InputError("--robust-stat: '" + a.robust_stat + "' (expected mean or worst)");
-    }
-    if (!a.report_from.empty()) o.distribution = LoadPlantDistribution(a.report_from);
-    LoadTuningBounds(a.controller, &o.bounds);  // the file's section; flags override it
-    ParseBounds("--q-min", a.q_min, kNx, o.bounds.log10_q_lower);
-    ParseBounds("--q-max", a.q_max, kNx, o.bounds.log10_q_upper);
-    ParseBounds("--r-min", a.r_min, kNu, o.bounds.log10_r_lower);
-    ParseBounds("--r-max", a.r_max, kNu, o.bounds.log10_r_upper);
-    ParseRange("--mu-range", a.mu_range, &o.bounds.mu_lower, &o.bounds.mu_upper);
-    ParseRange("--gamma-range", a.gamma_range, &o.bounds.gamma_lower, &o.bounds.gamma_upper);
-    if (scenarios.empty()) throw InputError("tune: no scenario given (--scenario S.yaml)");
-    TuningOptions resolved = o;
-    resolved.bounds.Resolve(start);
-    std::string why;
-    if (!resolved.IsValid(&why)) throw InputError(why);
-    const std::vector<Parameters> plants = TuningPlants(model, resolved);
-    const CandidateFunction cost = [&](const Eigen::VectorXd& z) {
-      return CandidateCost(model, start, scenarios, plants, resolved, z);
-    };
-    if (a.mpi && !root) {
-      MpiServeWorker(cost, a.threads);
-      rc = MpiBroadcastInt(0);
-      MpiEnd();
-      return rc;
-    }
-    GenerationEvaluator evaluator;
-    if (a.mpi) evaluator = MpiGenerationEvaluator(cost, a.threads);
-    TuningResult r;
-    try {
-      r = Tune(model, start, scenarios, o, evaluator, [&](const TuningProgress& p) {
-        if (a.quiet) return;
-        std::fprintf(stderr,
-                     "trms tune: gen %4lld  evals %5lld/%lld  best %.5g  median %.5g  sigma %.3g  "
-                     "elapsed %s  ETA %s\n",
-                     static_cast<long long>(p.generation), static_cast<long long>(p.evaluations),
-                     static_cast<long long>(a.budget), p.best, p.median, p.sigma,
-                     Clock(p.elapsed_s).c_str(), Clock(p.eta_s).c_str());
-      });
-    } catch (...) {
-      if (a.mpi) {
-        MpiStopWorkers();
-        MpiBroadcastInt(kExitError);
-        MpiEnd();
-      }
-      throw;
-    }
-    if (a.mpi) MpiStopWorkers();
-    SaveControllerConfig(a.out, r.best,
-                         {"Tuned by trms tune from " + a.controller + " (objective " +
-                              FormatDouble(r.start_cost) + " -> " + FormatDouble(r.best_cost) +
-                              ", " + std::to_string(r.evaluations) + " evaluations, seed " +
-                              std::to_string(a.seed) + ")"});
-    WriteTuningReport(r, a.report, a.plots);
-    std::printf("trms tune: objective %.6g -> %.6g (%.1f %% better) in %lld evaluations, %.1f s "
-                "(%s)\n",
-                r.start_cost, r.best_cost, r.improvement_percent,
-                static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
-    for (size_t i = 0; i < r.best_metrics.size(); ++i) {
-      const ScenarioCost& s0 = r.start_metrics[i];
-      const ScenarioCost& s1 = r.best_metrics[i];
-      std::printf("  %-12s rmse after transient alpha_v %.4g -> %.4g rad, alpha_h %.4g -> %.4g rad\n",
-                  s1.scenario.c_str(), s0.rmse_after[0], s1.rmse_after[0], s0.rmse_after[1],
-                  s1.rmse_after[1]);
-    }
-    std::printf("  tuned controller: %s%s%s\n", a.out.c_str(),
-                a.report.empty() ? "" : ", report: ", a.report.c_str());
-    if (a.mpi) {
-      MpiBroadcastInt(kExitOk);
-      MpiEnd();
-    }
+    r = Tune(model, start, scenarios, o, evaluator, [&](const TuningProgress& p) {
+      if (a.quiet) return;
+      std::fprintf(stderr,
+                   "trms tune: gen %4lld  evals %5lld/%lld  best %.5g  median %.5g  sigma %.3g  "
+                   "elapsed %s  ETA %s\n",
+                   static_cast<long long>(p.generation), static_cast<long long>(p.evaluations),
+                   static_cast<long long>(a.budget), p.best, p.median, p.sigma,
+                   Clock(p.elapsed_s).c_str(), Clock(p.eta_s).c_str());
+    });
   } catch (...) {
+    if (a.mpi) {
+      MpiStopWorkers();
+      MpiBroadcastInt(kExitError);
+      MpiEnd();
+    }
     throw;
+  }
+  if (a.mpi) MpiStopWorkers();
+  const int rc = WriteTuneOutputs(a, r);
+  if (a.mpi) {
+    MpiBroadcastInt(rc);
+    MpiEnd();
   }
   return rc;
 }
@@ -170,6 +213,7 @@ void RegisterTune(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--threads", a->threads, "Threads per process (0: all cores)")
       ->capture_default_str();
   sub->add_option("--seed", a->seed, "Seed of the optimiser and of the robust plants")
+      ->check(SeedValidator())
       ->capture_default_str();
   sub->add_option("--robust", a->robust,
                   "Evaluate every candidate on K plants drawn from --report-from")

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <memory>
 
+#include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
+#include "trms/output_policy.h"
 #include "trms/tracking_validation.h"
 
 namespace trms::app {
@@ -45,12 +47,27 @@ int RunValidate(const ValidateArgs& a) {
     opt.baseline = LoadControllerConfig(a.baseline);
     opt.baseline_source = a.baseline;
   }
-  opt.monte_carlo = a.monte_carlo;
+  opt.monte_carlo = CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   if (!a.report_from.empty()) opt.distribution = LoadPlantDistribution(a.report_from);
   opt.seed = a.seed;
-  opt.threads = a.threads;
+  opt.threads = ClampThreads("--threads", a.threads);
+  for (const Scenario& s : scenarios) {
+    CheckScenarioSteps(s, config.delta, a.controller);
+    if (opt.baseline) CheckScenarioSteps(s, opt.baseline->delta, a.baseline);
+  }
   std::string why;
   if (!opt.IsValid(&why)) throw InputError(why);
+  // The output folder: checked, locked and staged before any closed loop.
+  OutputPlan plan;
+  plan.Input("--model", a.model);
+  plan.Input("--controller", a.controller);
+  plan.Input("--plant", a.plant);
+  plan.Input("--baseline", a.baseline);
+  plan.Input("--report-from", a.report_from);
+  for (const Scenario& s : scenarios) AddScenarioInputs(s, &plan);
+  plan.WholeFolder("--out", a.out);
+  plan.Check();
+  OutputFolder folder("--out", a.out, "validate", "report.json");
   const bool tty = isatty(fileno(stderr)) != 0;
   const ValidationReport report = RunValidation(
       model, config, scenarios, opt, [&](int done, int total) {
@@ -66,7 +83,8 @@ int RunValidate(const ValidateArgs& a) {
   ValidationReport named = report;
   named.model_source = a.model;
   named.controller_source = a.controller;
-  const auto files = WriteValidationOutputs(named, a.out, !a.no_plots);
+  const auto files = WriteValidationOutputs(named, folder.staging(), !a.no_plots);
+  folder.Commit();  // the new folder replaces the previous one as a whole
   std::printf("trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
               ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
   std::printf("  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
@@ -115,7 +133,8 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
                   "Number of plants drawn from --report-from's estimate and covariance")
       ->capture_default_str();
   sub->add_option("--report-from", a->report_from, "Identification report (trms identify --report)");
-  sub->add_option("--seed", a->seed, "Seed of the Monte-Carlo draws")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed of the Monte-Carlo draws")->check(SeedValidator())
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");

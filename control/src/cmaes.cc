@@ -6,6 +6,7 @@
 #include <exception>
 #include <numeric>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include <Eigen/Eigenvalues>
@@ -459,7 +460,13 @@ std::vector<double> EvaluateParallel(const std::vector<Eigen::VectorXd>& xs,
   } else {
     std::vector<std::thread> pool;
     pool.reserve(workers - 1);
-    for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+    for (size_t t = 1; t < workers; ++t) {
+      try {
+        pool.emplace_back(work);
+      } catch (const std::system_error&) {
+        break;  // fewer threads than asked: the others and this one do the work
+      }
+    }
     work();
     for (auto& th : pool) th.join();
   }

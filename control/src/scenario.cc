@@ -394,4 +394,26 @@ Scenario LoadScenario(const std::string& path) {
   return s;
 }
 
+void CheckScenarioSteps(const Scenario& s, double delta, const std::string& controller_source) {
+  const double steps = s.duration / delta;
+  const std::string of_delta =
+      "delta = " + FormatDouble(delta) + " s of " + controller_source;
+  if (!(steps >= 1)) {
+    throw InputError(s.source + ": duration = " + FormatDouble(s.duration) +
+                     " s is shorter than one control step (" + of_delta + ")");
+  }
+  if (!((s.duration - s.transient) / delta >= 1)) {
+    throw InputError(s.source + ": duration - transient = " +
+                     FormatDouble(s.duration - s.transient) +
+                     " s leaves less than one control step after the transient (" + of_delta +
+                     "): no metric could be measured");
+  }
+  if (steps > kMaxClosedLoopSteps) {
+    throw InputError(s.source + ": duration / delta = " + FormatDouble(s.duration) + " / " +
+                     FormatDouble(delta) + " = " + FormatDouble(std::floor(steps)) +
+                     " control steps: more than the limit of " + FormatDouble(kMaxClosedLoopSteps) +
+                     " (" + of_delta + ")");
+  }
+}
+
 }  // namespace trms

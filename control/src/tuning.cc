@@ -176,12 +176,11 @@ Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds
   return z.cwiseMax(0.0).cwiseMin(1.0);
 }
 
-std::vector<Parameters> TuningPlants(const Parameters& model, const TuningOptions& options) {
+std::vector<Parameters> TuningPlants(const TuningOptions& options) {
   std::vector<Parameters> plants;
   for (int k = 0; k < options.robust; ++k) {
     plants.push_back(DrawPlant(*options.distribution, options.seed, static_cast<uint64_t>(k)).params);
   }
-  (void)model;
   return plants;
 }
 
@@ -312,7 +311,7 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   auto elapsed = [&]() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  const std::vector<Parameters> plants = TuningPlants(model, options);
+  const std::vector<Parameters> plants = TuningPlants(options);
   TuningResult result;
   result.start = start_in;
   // The start as the optimiser sees it (clipped into the box).

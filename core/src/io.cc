@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "trms/errors.h"
+#include "trms/output_policy.h"
 
 namespace trms {
 
@@ -22,10 +23,29 @@ void AbortWithMessage(const char* condition, const char* file, int line,
   std::abort();
 }
 
+namespace {
+// Permissions for a new file: what open(2) would give (0666 minus the umask).
+mode_t NewFileMode() {
+  static const mode_t mode = [] {
+    const mode_t mask = ::umask(022);
+    ::umask(mask);
+    return static_cast<mode_t>(0666 & ~mask);
+  }();
+  return mode;
+}
+}  // namespace
+
 void WriteFileAtomically(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
-  const fs::path target(path);
+  // A symlink is followed: its target is replaced and the link stays.
+  const std::string resolved = ResolveOutputPath(path);
+  const fs::path target(resolved);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  struct stat existing {};
+  const bool exists = ::stat(resolved.c_str(), &existing) == 0;
+  if (exists && !S_ISREG(existing.st_mode)) {
+    throw InputError(path + ": not a regular file (a folder, pipe or device): refusing to replace it");
+  }
   std::string tmpl = (dir / ("." + target.filename().string() + ".tmpXXXXXX")).string();
   const int fd = mkstemp(tmpl.data());
   if (fd < 0) {
@@ -46,16 +66,22 @@ void WriteFileAtomically(const std::string& path, const std::string& content) {
     p += n;
     left -= static_cast<size_t>(n);
   }
+  // mkstemp creates 0600: keep the replaced file's mode, else the usual one.
+  ::fchmod(fd, exists ? (existing.st_mode & 07777) : NewFileMode());
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const std::string why = std::strerror(errno);
     ::unlink(tmpl.c_str());
     throw InputError(path + ": write failed: " + why);
   }
-  // mkstemp creates 0600; give the file the usual permissions.
-  ::chmod(tmpl.c_str(), 0644);
-  if (std::rename(tmpl.c_str(), path.c_str()) != 0) {
+  CommitTemporaryFile(tmpl, resolved);
+}
+
+void CommitTemporaryFile(const std::string& tmp, const std::string& path) {
+  const std::string resolved = ResolveOutputPath(path);
+  if (output_internal::StageIfOpen(tmp, resolved)) return;
+  if (std::rename(tmp.c_str(), resolved.c_str()) != 0) {
     const std::string why = std::strerror(errno);
-    ::unlink(tmpl.c_str());
+    ::unlink(tmp.c_str());
     throw InputError(path + ": cannot replace: " + why);
   }
 }
@@ -66,10 +92,19 @@ std::string ReadFile(const std::string& path) {
   if (fs::is_directory(path, ec)) throw InputError(path + ": is a directory, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Bounded: /dev/zero or a pipe would otherwise be read until memory runs out.
+  std::string out;
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    out.append(buf, static_cast<size_t>(in.gcount()));
+    if (out.size() > kMaxInputFileBytes) {
+      throw InputError(path + ": larger than the limit of " +
+                       std::to_string(kMaxInputFileBytes >> 20) + " MiB for an input file");
+    }
+  }
   if (in.bad()) throw InputError(path + ": read failed");
-  return ss.str();
+  return out;
 }
 
 void MakeDirectories(const std::string& path) {
@@ -90,6 +125,29 @@ std::string FormatDouble(double v) {
     if (std::strtod(shortbuf, nullptr) == v) return shortbuf;
   }
   return buf;
+}
+
+}  // namespace trms
+
+namespace trms {
+
+std::string Printable(const std::string& text, size_t max_chars) {
+  std::string out;
+  size_t i = 0;
+  for (; i < text.size() && out.size() < max_chars; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else if (c >= 0x80) {
+      out += static_cast<char>(c);  // UTF-8 bytes pass (names with accents)
+    } else {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\x%02x", c);
+      out += esc;
+    }
+  }
+  if (i < text.size()) out += "...(" + std::to_string(text.size()) + " bytes)";
+  return out;
 }
 
 }  // namespace trms

@@ -8,6 +8,7 @@
 
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 
 namespace trms {
 
@@ -25,7 +26,7 @@ std::string Quote(const std::string& s) {
 bool GnuplotAvailable() { return std::system("command -v gnuplot >/dev/null 2>&1") == 0; }
 
 int CsvColumn(const std::string& csv_path, const std::string& name) {
-  const std::string text = ReadFile(csv_path);
+  const std::string text = ReadFile(output_internal::StagedPath(csv_path));
   const std::string header = text.substr(0, text.find('\n'));
   std::istringstream ss(header);
   std::string field;
@@ -45,7 +46,7 @@ void RenderFigure(const Figure& fig, const std::string& png_path) {
                      "write " + png_path);
   }
   namespace fs = std::filesystem;
-  const fs::path target(png_path);
+  const fs::path target(ResolveOutputPath(png_path));
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
   const std::string tmp_png =
       (dir / ("." + target.filename().string() + ".tmp" + std::to_string(getpid()))).string();
@@ -66,7 +67,8 @@ void RenderFigure(const Figure& fig, const std::string& png_path) {
     gp << "plot ";
     bool first = true;
     for (const PlotLine& l : p.lines) {
-      gp << (first ? "" : ", ") << Quote(l.data_file) << " skip 1 using ";
+      gp << (first ? "" : ", ") << Quote(output_internal::StagedPath(l.data_file))
+         << " skip 1 using ";
       if (l.using_spec.empty()) {
         gp << l.x_column << ":" << l.y_column;
       } else {
@@ -83,7 +85,17 @@ void RenderFigure(const Figure& fig, const std::string& png_path) {
   }
   gp << "unset multiplot\nset output\n";
   const std::string script_path = tmp_png + ".gp";
-  WriteFileAtomically(script_path, gp.str());
+  {
+    // The script is scratch, never an output: written directly, not staged.
+    std::FILE* f = std::fopen(script_path.c_str(), "w");
+    if (!f) throw InputError(png_path + ": cannot write in its folder");
+    const std::string text = gp.str();
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (std::fclose(f) != 0 || !ok) {
+      std::remove(script_path.c_str());
+      throw InputError(png_path + ": cannot write in its folder");
+    }
+  }
   const std::string cmd = "gnuplot " + Quote(script_path) + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   std::string output;
@@ -95,12 +107,9 @@ void RenderFigure(const Figure& fig, const std::string& png_path) {
   std::remove(script_path.c_str());
   if (rc != 0 || !fs::exists(tmp_png)) {
     std::remove(tmp_png.c_str());
-    throw InputError("gnuplot failed for " + png_path + ": " + output);
+    throw InputError("gnuplot failed for " + png_path + ": " + Printable(output, 400));
   }
-  if (std::rename(tmp_png.c_str(), png_path.c_str()) != 0) {
-    std::remove(tmp_png.c_str());
-    throw InputError(png_path + ": cannot write the plot");
-  }
+  CommitTemporaryFile(tmp_png, png_path);
 }
 
 }  // namespace trms

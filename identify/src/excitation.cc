@@ -28,7 +28,7 @@ bool ExcitationOptions::IsValid(std::string* why) const {
   };
   if (!(std::isfinite(dt) && dt > 0)) return fail("dt must be > 0");
   if (!(std::isfinite(duration) && duration >= 2 * dt)) return fail("duration must be >= 2 dt");
-  if (duration / dt > 1e8) return fail("duration / dt exceeds 1e8 samples");
+  if (duration / dt > 1e7) return fail("duration / dt exceeds the limit of 1e7 samples");
   if (!(amplitude_m >= 0 && amplitude_t >= 0 && std::isfinite(amplitude_m) &&
         std::isfinite(amplitude_t)))
     return fail("amplitudes must be finite and >= 0");

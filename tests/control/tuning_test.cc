@@ -142,7 +142,7 @@ TEST(Tuning, RobustOverDrawnPlants) {
   o.robust = 3;
   o.seed = 4;
   o.distribution = LoadPlantDistribution(report);
-  const std::vector<Parameters> plants = TuningPlants(p, o);
+  const std::vector<Parameters> plants = TuningPlants(o);
   ASSERT_EQ(plants.size(), 3u);
   EXPECT_NE(plants[0].kfv, plants[1].kfv);  // really different plants
   const double mean = EvaluateTuningObjective(p, start, {sc}, plants, o);

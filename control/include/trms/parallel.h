@@ -9,6 +9,7 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -46,7 +47,16 @@ inline void ParallelFor(size_t n, int threads, const std::function<void(size_t)>
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+  for (int t = 0; t < nt; ++t) {
+    // A thread the system cannot create (ulimit -u, memory) is not an error:
+    // the threads that exist, or this one, do the work.
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
+  if (pool.empty()) worker();
   for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
 }

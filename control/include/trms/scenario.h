@@ -88,4 +88,14 @@ struct Scenario {
 // Reads a scenario file; throws trms::InputError (see above).
 Scenario LoadScenario(const std::string& path);
 
+// The most control steps (duration / delta) one closed-loop run may take: a
+// run keeps ~26 numbers per step, so 1e6 steps are ~200 MB.
+constexpr double kMaxClosedLoopSteps = 1e6;
+
+// A scenario run by a controller of sample time `delta` (read from
+// `controller_source`) must take at least one control step, at least one after
+// its transient, and at most kMaxClosedLoopSteps; else InputError naming the
+// scenario's file, the keys and the limit.
+void CheckScenarioSteps(const Scenario& s, double delta, const std::string& controller_source);
+
 }  // namespace trms

@@ -116,9 +116,10 @@ double EvaluateTuningObjective(const Parameters& model, const ControllerConfig& 
                                const TuningOptions& options,
                                std::vector<ScenarioCost>* per_scenario = nullptr);
 
-// The plants every candidate is evaluated on: the nominal plant (each
-// scenario's own, else the model) when not robust, else K seeded draws.
-std::vector<Parameters> TuningPlants(const Parameters& model, const TuningOptions& options);
+// The plants every candidate is evaluated on when robust: K seeded draws from
+// options.distribution; none otherwise (each scenario's own plant, else the
+// model).
+std::vector<Parameters> TuningPlants(const TuningOptions& options);
 
 struct TuningProgress {
   int64_t generation = 0, evaluations = 0;
