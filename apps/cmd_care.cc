@@ -1,5 +1,6 @@
 // trms care: solve a CARE from a JSON file (like MATLAB's icare), for checking
 // a design by hand. Format: trms/care_io.h.
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <memory>
@@ -7,6 +8,7 @@
 #include "commands.h"
 #include "trms/care.h"
 #include "trms/care_io.h"
+#include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/output_policy.h"
 
@@ -29,6 +31,12 @@ int RunCare(const CareArgs& a) {
   options.balance = !a.no_balance;
   if (a.no_psd_check) options.q_psd_tolerance = std::numeric_limits<double>::infinity();
   const CareResult r = SolveCare(p.A, p.B, p.Q, p.R, options);
+  // Weights outside the CARE's domain are bad input (exit 2, nothing
+  // written); a problem without a stabilising solution is a verdict (exit 1).
+  if (r.status == CareStatus::kRNotPositiveDefinite || r.status == CareStatus::kQNotSymmetricPsd ||
+      r.status == CareStatus::kNonFiniteInput || r.status == CareStatus::kBadDimensions) {
+    throw InputError(a.in + ": " + CareStatusName(r.status) + ": " + r.message);
+  }
   const std::string json = CareResultToJson(r);
   if (a.out.empty()) {
     std::fputs(json.c_str(), stdout);
@@ -36,7 +44,9 @@ int RunCare(const CareArgs& a) {
     WriteFileAtomically(a.out, json);
     std::printf("trms care: n = %ld, m = %ld: %s, relative residual %s -> %s\n",
                 static_cast<long>(p.A.rows()), static_cast<long>(p.B.cols()),
-                CareStatusName(r.status), FormatDouble(r.residual).c_str(), a.out.c_str());
+                CareStatusName(r.status),
+                std::isfinite(r.residual) ? FormatDouble(r.residual).c_str() : "n/a (no solution)",
+                a.out.c_str());
   }
   if (r.status != CareStatus::kSuccess) {
     std::fprintf(stderr, "trms care: %s: %s\n", CareStatusName(r.status), r.message.c_str());

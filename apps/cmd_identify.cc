@@ -61,7 +61,7 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
       const std::string field = rest.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
       const size_t eq = field.find('=');
       if (eq == std::string::npos) throw InputError("--noise: '" + field + "' is not CHANNEL=SIGMA");
-      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq));
+      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq), "--noise");
       const std::vector<double> v = ParseNumberList("--noise " + field, field.substr(eq + 1));
       if (v.size() != 1 || !(v[0] > 0)) throw InputError("--noise " + field + ": SIGMA must be > 0");
       for (int c = 0; c < kNx; ++c) {
@@ -94,7 +94,7 @@ int RunIdentify(const IdentifyArgs& a) {
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   if (!a.channels.empty()) {
-    o.fit.use_channel = ParseStateColumns(a.channels);
+    o.fit.use_channel = ParseStateColumns(a.channels, "--channels");
     o.fit.channels_explicit = true;
   }
   o.auto_fix = a.auto_fix;

@@ -111,6 +111,8 @@ std::string Num(const nlohmann::json& j, int prec = 4) {
 
 int RunPipeline(const PipelineArgs& a) {
   const std::string self = SelfExe();
+  const int nthreads = ClampThreads("--threads", a.threads);
+  CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   const std::vector<std::string> train = Glob(a.logs, a.train_glob);
   const std::vector<std::string> held_out = Glob(a.logs, a.validate_glob);
   if (train.empty()) {
@@ -140,8 +142,6 @@ int RunPipeline(const PipelineArgs& a) {
   plan.Check();
   OutputFolder folder("--out", a.out, "pipeline", "summary.md");
   const std::string out = folder.staging();
-  const int nthreads = ClampThreads("--threads", a.threads);
-  CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   const std::string threads = " --threads " + std::to_string(nthreads);
   const std::string plots = a.no_plots ? "" : " --plots " + Quote(out + "/identify/plots");
   MakeDirectories(out + "/identify");

@@ -6,6 +6,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
+#include "trms/io.h"
 #include "trms/experiment.h"
 #include "trms/parameters.h"
 
@@ -131,8 +132,10 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
     if (args->inputs.empty() && args->excitation.empty()) {
       throw InputError("simulate: give --inputs FILE or --excitation TYPE");
     }
-    if (args->noise < 0 || !std::isfinite(args->noise)) {
-      throw InputError("--noise: must be >= 0");
+    // Bounded: SIGMA x 100 on the rotor speeds must stay a number the log
+    // reader accepts (1e308 wrote inf).
+    if (!(args->noise >= 0 && args->noise <= 1e3)) {
+      throw InputError("--noise " + FormatDouble(args->noise) + ": must be in [0, 1000]");
     }
     return RunSimulate(*args);
   });

@@ -11,6 +11,7 @@
 #include "trms/errors.h"
 #include "trms/output_policy.h"
 #include "trms/tracking_validation.h"
+#include "trms/tuning.h"
 
 namespace trms::app {
 
@@ -28,6 +29,14 @@ struct ValidateArgs {
 int RunValidate(const ValidateArgs& a) {
   const Parameters model = LoadParameters(a.model);
   const ControllerConfig config = LoadControllerConfig(a.controller);
+  {
+    // The file's `tuning:` section is checked as trms tune checks it.
+    TuningBounds bounds;
+    LoadTuningBounds(a.controller, &bounds);
+    bounds.Resolve(config);
+    std::string why;
+    if (!bounds.IsValid(&why)) throw InputError(a.controller + ": tuning: " + why);
+  }
   std::vector<Scenario> scenarios;
   for (const auto& s : a.scenarios) scenarios.push_back(LoadScenario(s));
   for (size_t i = 0; i < scenarios.size(); ++i) {
@@ -106,6 +115,9 @@ int RunValidate(const ValidateArgs& a) {
         for (const auto& f : cv->run.threshold_failures) std::printf("      %s\n", f.c_str());
       }
     }
+  }
+  if (!report.baseline_failure.empty()) {
+    std::printf("  baseline failed: %s\n", report.baseline_failure.c_str());
   }
   std::printf("  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
               files.size());

@@ -1,7 +1,9 @@
 #include "trms/care_io.h"
 
 #include <cmath>
+#include <set>
 #include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -29,7 +31,7 @@ Eigen::MatrixXd ReadMatrix(const nlohmann::json& v, const std::string& source,
     const nlohmann::json& row = v[i];
     if (!row.is_array() || row.empty()) {
       throw InputError(where + ": row " + std::to_string(i) +
-                       " is not a non-empty list of numbers (got " + row.dump() + ")");
+                       " is not a non-empty list of numbers (got " + Printable(row.dump()) + ")");
     }
     if (i == 0) cols = row.size();
     if (row.size() != cols) {
@@ -43,7 +45,7 @@ Eigen::MatrixXd ReadMatrix(const nlohmann::json& v, const std::string& source,
       const nlohmann::json& e = v[i][j];
       if (!e.is_number()) {
         throw InputError(where + ": entry [" + std::to_string(i) + "][" + std::to_string(j) +
-                         "] = " + e.dump() + " is not a number");
+                         "] = " + Printable(e.dump()) + " is not a number");
       }
       const double x = e.get<double>();
       if (!std::isfinite(x)) {
@@ -79,15 +81,33 @@ void WriteMatrix(std::ostringstream& out, const Eigen::MatrixXd& m) {
 }  // namespace
 
 CareProblem ParseCareProblem(const std::string& json_text, const std::string& source) {
+  CheckNestingDepth(json_text, source, /*yaml=*/false);
   nlohmann::json doc;
+  // A key given twice in one object is an error, not "the last one wins".
+  std::vector<std::set<std::string>> keys;
+  std::string duplicate;
+  const nlohmann::json::parser_callback_t reject_duplicates =
+      [&](int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+        using E = nlohmann::json::parse_event_t;
+        if (event == E::object_start) keys.emplace_back();
+        if (event == E::object_end && !keys.empty()) keys.pop_back();
+        if (event == E::key && !keys.empty() && duplicate.empty()) {
+          const std::string k = parsed.get<std::string>();
+          if (!keys.back().insert(k).second) duplicate = k;
+        }
+        return true;
+      };
   try {
-    doc = nlohmann::json::parse(json_text);
+    doc = nlohmann::json::parse(json_text, reject_duplicates);
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(source + ": invalid JSON: " + e.what());
+    throw InputError(source + ": invalid JSON: " + Printable(e.what(), 200));
   } catch (const nlohmann::json::exception& e) {
     // e.g. out_of_range.406: a number literal beyond double's range (found
     // by fuzz_care_json: "9999e681").
     throw InputError(source + ": invalid JSON: " + e.what());
+  }
+  if (!duplicate.empty()) {
+    throw InputError(source + ": key '" + Printable(duplicate) + "' appears twice in one object");
   }
   if (!doc.is_object()) {
     throw InputError(source + ": expected a JSON object with keys A, B, Q, R, got " +
@@ -97,7 +117,8 @@ CareProblem ParseCareProblem(const std::string& json_text, const std::string& so
     bool known = false;
     for (const char* k : kKeys) known = known || item.key() == k;
     if (!known) {
-      throw InputError(source + ": unknown key '" + item.key() + "' (accepted: A, B, Q, R)");
+      throw InputError(source + ": unknown key '" + Printable(item.key()) +
+                       "' (accepted: A, B, Q, R)");
     }
   }
   for (const char* k : kKeys) {

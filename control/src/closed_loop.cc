@@ -102,7 +102,7 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
     if (!bad.empty()) {
       res.status = ClosedLoopStatus::kDiverged;
       res.failure_time = t;
-      res.message = "diverged at t = " + FormatDouble(t) + " s: " + bad;
+      res.message = "diverged at t = " + FormatTime(t) + " s: " + bad;
       break;
     }
     StateVector xm = x;

@@ -37,8 +37,9 @@ LqrHover::LqrHover(const ControllerConfig& config, const Parameters& model) : Co
   FixedCareSolver<kNx, kNu> care;
   const auto& res = care.Solve(lin.A, lin.B, config.Q, config.R);
   if (res.status != CareStatus::kSuccess) {
-    throw InputError(std::string("lqr_hover: no LQR at hover: CARE ") +
-                     CareStatusName(res.status));
+    throw LqrHoverNoCareSolution(std::string("lqr_hover: no LQR at hover: CARE ") +
+                                 CareStatusName(res.status) +
+                                 (res.message[0] == '\0' ? std::string() : " (" + std::string(res.message) + ")"));
   }
   K_ = res.K;
   Reset();

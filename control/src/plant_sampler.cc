@@ -32,12 +32,13 @@ double Number(const nlohmann::json& j, const std::string& path, const std::strin
 
 PlantDistribution LoadPlantDistribution(const std::string& report_path) {
   const std::string text = ReadFile(report_path);
+  CheckNestingDepth(text, report_path, /*yaml=*/false);
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     // parse_error, and out_of_range for a number beyond double's range.
-    throw InputError(report_path + ": not valid JSON: " + e.what());
+    throw InputError(report_path + ": not valid JSON: " + Printable(e.what(), 200));
   }
   PlantDistribution dist;
   dist.source = report_path;

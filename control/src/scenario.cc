@@ -76,55 +76,7 @@ void ReadCsvTable(const std::string& where, const std::string& file, SignalTerm*
   } catch (const InputError& e) {
     throw InputError(where + ": " + e.what());
   }
-  std::istringstream in(text);
-  std::string line;
-  int lineno = 0;
-  bool header = false;
-  auto trim = [](std::string s) {
-    const auto b = s.find_first_not_of(" \t\r");
-    const auto e = s.find_last_not_of(" \t\r");
-    return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
-  };
-  while (std::getline(in, line)) {
-    ++lineno;
-    line = trim(line);
-    if (line.empty() || line[0] == '#') continue;
-    const std::string at = file + ":" + std::to_string(lineno);
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) fields.push_back(trim(f));
-    if (!line.empty() && line.back() == ',') fields.push_back("");
-    if (!header) {
-      if (fields.size() != 2 || fields[0] != "t" || fields[1] != "value") {
-        throw InputError(at + ": expected the header 't,value', got '" + line + "'");
-      }
-      header = true;
-      continue;
-    }
-    if (fields.size() != 2) {
-      throw InputError(at + ": expected 2 fields (t,value), got " + std::to_string(fields.size()));
-    }
-    double v[2];
-    for (int i = 0; i < 2; ++i) {
-      char* end = nullptr;
-      v[i] = std::strtod(fields[i].c_str(), &end);
-      if (fields[i].empty() || *end != '\0') {
-        throw InputError(at + ": " + (i ? "value" : "t") + " = '" + fields[i] + "': not a number");
-      }
-      if (!std::isfinite(v[i])) {
-        throw InputError(at + ": " + (i ? "value" : "t") + " = '" + fields[i] + "': not finite");
-      }
-    }
-    if (!term->table_t.empty() && !(v[0] > term->table_t.back())) {
-      throw InputError(at + ": t = " + FormatDouble(v[0]) + ": times must increase strictly (previous " +
-                       FormatDouble(term->table_t.back()) + ")");
-    }
-    term->table_t.push_back(v[0]);
-    term->table_v.push_back(v[1]);
-  }
-  if (!header) throw InputError(file + ": empty file (expected the header 't,value' and rows)");
-  if (term->table_t.empty()) throw InputError(file + ": no data rows after the header");
+  ParseSignalCsvTable(text, file, term);
 }
 
 SignalTerm ParseTerm(const std::string& path, const YAML::Node& node, const std::string& key) {
@@ -387,6 +339,10 @@ Scenario LoadScenario(const std::string& path) {
         t.channel = ch.first.as<std::string>();
         t.bound = YamlNumber(path, ch.second, "thresholds." + m + "." + t.channel);
         t.where = YamlWhere(path, ch.second);
+        if (t.bound < 0) {  // every metric is >= 0: a negative bound can never pass
+          throw InputError(t.where + ": thresholds." + m + "." + Printable(t.channel) + " = " +
+                           FormatDouble(t.bound) + ": must be >= 0");
+        }
         s.thresholds.push_back(t);
       }
     }
@@ -414,6 +370,67 @@ void CheckScenarioSteps(const Scenario& s, double delta, const std::string& cont
                      " control steps: more than the limit of " + FormatDouble(kMaxClosedLoopSteps) +
                      " (" + of_delta + ")");
   }
+}
+
+void ParseSignalCsvTable(const std::string& text_in, const std::string& file, SignalTerm* term) {
+  std::string text = text_in;
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);  // a UTF-8 BOM, as in YAML
+  std::istringstream in(text);
+  std::string line;
+  int lineno = 0;
+  bool header = false;
+  auto trim = [](std::string s) {
+    const auto b = s.find_first_not_of(" \t\r");
+    const auto e = s.find_last_not_of(" \t\r");
+    return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+  };
+  while (std::getline(in, line)) {
+    ++lineno;
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    const std::string at = file + ":" + std::to_string(lineno);
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) fields.push_back(trim(f));
+    if (!line.empty() && line.back() == ',') fields.push_back("");
+    if (!header) {
+      if (fields.size() != 2 || fields[0] != "t" || fields[1] != "value") {
+        throw InputError(at + ": expected the header 't,value', got '" + Printable(line) + "'");
+      }
+      header = true;
+      continue;
+    }
+    if (fields.size() != 2) {
+      throw InputError(at + ": expected 2 fields (t,value), got " + std::to_string(fields.size()));
+    }
+    double v[2];
+    for (int i = 0; i < 2; ++i) {
+      char* end = nullptr;
+      v[i] = std::strtod(fields[i].c_str(), &end);
+      if (fields[i].empty() || *end != '\0') {
+        throw InputError(at + ": " + (i ? "value" : "t") + " = '" + Printable(fields[i]) +
+                         "': not a number");
+      }
+      if (!std::isfinite(v[i])) {
+        throw InputError(at + ": " + (i ? "value" : "t") + " = '" + Printable(fields[i]) +
+                         "': not finite");
+      }
+      // Bounded, so that interpolating between two rows cannot overflow.
+      if (std::fabs(v[i]) > kMaxCsvTermMagnitude) {
+        throw InputError(at + ": " + (i ? "value" : "t") + " = '" + Printable(fields[i]) +
+                         "': exceeds the limit |x| <= " + FormatDouble(kMaxCsvTermMagnitude));
+      }
+    }
+    if (!term->table_t.empty() && !(v[0] > term->table_t.back())) {
+      throw InputError(at + ": t = " + FormatDouble(v[0]) + ": times must increase strictly (previous " +
+                       FormatDouble(term->table_t.back()) + ")");
+    }
+    term->table_t.push_back(v[0]);
+    term->table_v.push_back(v[1]);
+  }
+  if (!header) throw InputError(file + ": empty file (expected the header 't,value' and rows)");
+  if (term->table_t.empty()) throw InputError(file + ": no data rows after the header");
 }
 
 }  // namespace trms

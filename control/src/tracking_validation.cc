@@ -1,5 +1,7 @@
 #include "trms/tracking_validation.h"
 
+#include "trms/lqr_hover.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -188,14 +190,24 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   report.config = config;
   report.options = options;
   report.threads = ResolveThreads(options.threads);
-  const bool with_baseline = config.type != ControllerType::kLqrHover;
+  bool with_baseline = config.type != ControllerType::kLqrHover;
   ControllerConfig baseline = options.baseline ? *options.baseline : config;
   baseline.type = ControllerType::kLqrHover;
   baseline.u_min = config.u_min;
   baseline.u_max = config.u_max;
   // Controllers are built once here so a bad config fails before any run.
   MakeController(config, model);
-  MakeController(baseline, model);
+  if (with_baseline) {
+    try {
+      MakeController(baseline, model);
+    } catch (const LqrHoverNoCareSolution& e) {
+      // Valid weights without a design: the tested controller still runs.
+      report.baseline_failure =
+          std::string(e.what()) + " for the weights of " +
+          (options.baseline_source.empty() ? std::string("the controller") : options.baseline_source);
+      with_baseline = false;
+    }
+  }
 
   // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested / 1 baseline).
   struct Job {
@@ -324,7 +336,7 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
       }
     }
   }
-  report.all_passed = true;
+  report.all_passed = report.baseline_failure.empty();
   for (auto& sv : report.scenarios) {
     sv.passed = sv.tested.run.passed;
     report.all_passed = report.all_passed && sv.passed;
@@ -400,6 +412,7 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
   j["baseline"] = report.options.baseline_source.empty() ? report.controller_source
                                                          : report.options.baseline_source;
   j["all_passed"] = report.all_passed;
+  if (!report.baseline_failure.empty()) j["baseline_failure"] = report.baseline_failure;
   j["wall_time_s"] = report.wall_time_s;
   j["threads"] = report.threads;
   j["monte_carlo"] = report.options.monte_carlo;
@@ -461,6 +474,9 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
      << "` with the same input bounds. "
      << "Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
      << Fmt(report.wall_time_s, 3) << " s on " << report.threads << " thread(s).\n\n";
+  if (!report.baseline_failure.empty()) {
+    md << "**Baseline failed**: " << report.baseline_failure << " (no baseline runs).\n\n";
+  }
   md << "| scenario | controller | status | RMSE α_v [rad] | RMSE α_h [rad] | after transient α_v | "
         "after transient α_h | max abs error after transient α_v / α_h | effort τ_m / τ_t [N²m²s] | on bound τ_m / τ_t "
         "| rescales | saturations | singular F | CARE fallbacks | step median / p99 [µs] | verdict |\n";

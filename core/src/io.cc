@@ -113,6 +113,13 @@ void MakeDirectories(const std::string& path) {
   if (ec) throw InputError(path + ": cannot create folder: " + ec.message());
 }
 
+std::string FormatTime(double t) {
+  if (!std::isfinite(t)) return FormatDouble(t);
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", t);
+  return buf;
+}
+
 std::string FormatDouble(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -130,6 +137,43 @@ std::string FormatDouble(double v) {
 }  // namespace trms
 
 namespace trms {
+
+void CheckNestingDepth(const std::string& text, const std::string& source, bool yaml,
+                       int max_depth) {
+  int depth = 0, line = 1;
+  char quote = 0;
+  bool comment = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      comment = false;
+      if (yaml && quote == '\'') continue;
+      continue;
+    }
+    if (comment) continue;
+    if (quote) {
+      if (c == '\\' && quote == '"') {
+        ++i;
+      } else if (c == quote) {
+        quote = 0;
+      }
+      continue;
+    }
+    if (c == '"' || (yaml && c == '\'')) {
+      quote = c;
+    } else if (yaml && c == '#' && (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t')) {
+      comment = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth) {
+        throw InputError(source + ":" + std::to_string(line) + ": nesting deeper than " +
+                         std::to_string(max_depth) + " levels of [ and {");
+      }
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+}
 
 std::string Printable(const std::string& text, size_t max_chars) {
   std::string out;

@@ -11,11 +11,20 @@ namespace trms {
 
 YAML::Node LoadYamlFile(const std::string& path) {
   const std::string text = ReadFile(path);
+  CheckNestingDepth(text, path, /*yaml=*/true);
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    // One document: a second one after '---' would be silently ignored.
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (docs.size() > 1) {
+      const YAML::Mark m = docs[1].Mark();
+      throw InputError(path + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : std::string()) +
+                       ": a second YAML document (after '---'): one document per file");
+    }
+    if (!docs.empty()) root = docs[0];
   } catch (const YAML::Exception& e) {
-    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " +
+                     Printable(e.msg));
   }
   if (!root || root.IsNull()) throw InputError(path + ": empty file");
   return root;

@@ -1,5 +1,7 @@
 #include "trms/identify.h"
 
+#include "trms/io.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -137,7 +139,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   for (const LogValidation& v : out.validation) {
     if (!v.ok()) {
       out.message = "the free-run simulation of the fitted model on " + v.name + " failed at t = " +
-                    std::to_string(v.simulation.outcome.t) + " s: " + v.simulation.outcome.message;
+                    FormatTime(v.simulation.outcome.t) + " s: " + v.simulation.outcome.message;
       return out;
     }
   }

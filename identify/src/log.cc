@@ -59,7 +59,7 @@ int Log::NumMeasured() const {
   return n;
 }
 
-std::array<bool, kNx> ParseStateColumns(const std::string& list) {
+std::array<bool, kNx> ParseStateColumns(const std::string& list, const std::string& flag) {
   std::array<bool, kNx> cols{};
   for (const std::string& name : SplitCsv(list)) {
     int idx = -1;
@@ -67,7 +67,7 @@ std::array<bool, kNx> ParseStateColumns(const std::string& list) {
       if (name == StateName(i)) idx = i;
     }
     if (idx < 0) {
-      throw InputError("--columns: unknown state column '" + name +
+      throw InputError(flag + ": unknown state column '" + Printable(name) +
                        "' (state columns: alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t)");
     }
     cols[idx] = true;
@@ -76,7 +76,9 @@ std::array<bool, kNx> ParseStateColumns(const std::string& list) {
 }
 
 Log ReadLog(const std::string& path, const LogReadOptions& options) {
-  const std::string text = ReadFile(path);
+  std::string text = ReadFile(path);
+  // A UTF-8 byte-order mark (spreadsheets write one) is accepted, as in YAML.
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
   std::istringstream in(text);
   std::string line;
   int lineno = 0;
@@ -96,10 +98,11 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
       for (const std::string& name : fields) {
         const int r = RoleOf(name);
         if (r < 0) {
-          throw InputError(where + ": unknown column '" + name + "' (known: " + KnownColumns() +
+          throw InputError(where + ": unknown column '" + Printable(name) + "' (known: " +
+                           KnownColumns() +
                            ")");
         }
-        if (seen[r]++) throw InputError(where + ": duplicate column '" + name + "'");
+        if (seen[r]++) throw InputError(where + ": duplicate column '" + Printable(name) + "'");
         roles.push_back(r);
       }
       std::string missing;
@@ -132,12 +135,16 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
       char* end = nullptr;
       const double v = std::strtod(f.c_str(), &end);
       if (f.empty() || *end != '\0') {
-        throw InputError(where + ": column '" + RoleName(roles[c]) + "': '" + f +
+        throw InputError(where + ": column '" + RoleName(roles[c]) + "': '" + Printable(f) +
                          "' is not a number");
       }
       if (!std::isfinite(v)) {
-        throw InputError(where + ": column '" + RoleName(roles[c]) + "': value '" + f +
+        throw InputError(where + ": column '" + RoleName(roles[c]) + "': value '" + Printable(f) +
                          "' is not finite");
+      }
+      if (std::fabs(v) > kMaxLogMagnitude) {
+        throw InputError(where + ": column '" + RoleName(roles[c]) + "': value '" + Printable(f) +
+                         "' exceeds the limit |value| <= " + FormatDouble(kMaxLogMagnitude));
       }
       const int r = roles[c];
       if (r == kT) t = v;

@@ -13,6 +13,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include "trms/errors.h"
+#include "trms/io.h"
 
 namespace trms {
 
@@ -150,7 +151,7 @@ AdvanceOutcome Simulator::Advance(double t1, const InputVector& u, const Disturb
   out.t = t_;
   if (!x_.allFinite() || !u.allFinite()) {
     out.status = SimStatus::kDiverged;
-    out.message = "non-finite state or input at t = " + std::to_string(t_);
+    out.message = "non-finite state or input at t = " + FormatTime(t_) + " s";
     return out;
   }
   m.u = u;
@@ -185,7 +186,7 @@ AdvanceOutcome Simulator::Advance(double t1, const InputVector& u, const Disturb
   if (!y.allFinite()) {
     out.status = SimStatus::kDiverged;
     out.t = treached;
-    out.message = "non-finite state at t = " + std::to_string(treached);
+    out.message = "non-finite state at t = " + FormatTime(treached) + " s";
     return out;
   }
   x_ = y;

@@ -102,11 +102,48 @@ TEST_F(CareCli, NoStabilisingSolutionWritesTheStatusAndExitsOne) {
   EXPECT_TRUE(r["X"].empty());
 }
 
-TEST_F(CareCli, RNotPositiveDefiniteExitsOne) {
+TEST_F(CareCli, RNotPositiveDefiniteIsBadInputAndWritesNothing) {
   const std::string in = Write(
       "r.json", R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 2]], "R": [[-1]]})");
-  EXPECT_EQ(Run("care --in " + in), 1);
-  EXPECT_EQ(nlohmann::json::parse(out_)["status"], "r_not_positive_definite");
+  const std::string out = (dir_ / "x.json").string();
+  EXPECT_EQ(Run("care --in " + in + " --out " + out), 2);
+  EXPECT_NE(err_.find("r_not_positive_definite"), std::string::npos) << err_;
+  EXPECT_NE(err_.find(in), std::string::npos) << err_;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CareCli, QNotSymmetricIsBadInput) {
+  const std::string in = Write(
+      "qs.json", R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0.5], [0, 2]], "R": [[1]]})");
+  EXPECT_EQ(Run("care --in " + in), 2);
+  EXPECT_NE(err_.find("q_not_symmetric_psd"), std::string::npos) << err_;
+}
+
+TEST_F(CareCli, DuplicateKeyIsRejected) {
+  const std::string in = Write(
+      "dup.json",
+      R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 2]], "R": [[1]], "R": [[-1]]})");
+  EXPECT_EQ(Run("care --in " + in), 2);
+  EXPECT_NE(err_.find("'R' appears twice"), std::string::npos) << err_;
+}
+
+TEST_F(CareCli, DeepNestingIsRejectedWithoutACrashOrAHugeMessage) {
+  for (int depth : {50000, 100000}) {
+    const std::string in = Write("deep.json", "{\"A\": " + std::string(depth, '[') +
+                                                  std::string(depth, ']') + "}");
+    EXPECT_EQ(Run("care --in " + in), 2) << depth;
+    EXPECT_NE(err_.find("nesting deeper than 64"), std::string::npos) << err_.substr(0, 300);
+    EXPECT_LT(err_.size(), 400u);
+  }
+}
+
+TEST_F(CareCli, OutputEqualToInputIsRefused) {
+  const std::string text =
+      R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, 2]], "R": [[1]]})";
+  const std::string in = Write("p.json", text);
+  EXPECT_EQ(Run("care --in " + in + " --out " + in), 2);
+  EXPECT_NE(err_.find("is also the input --in"), std::string::npos) << err_;
+  EXPECT_EQ(Read(in), text);
 }
 
 TEST_F(CareCli, IndefiniteQIsRejectedUnlessThePsdCheckIsOff) {
@@ -114,8 +151,8 @@ TEST_F(CareCli, IndefiniteQIsRejectedUnlessThePsdCheckIsOff) {
   const std::string in = Write(
       "q.json",
       R"({"A": [[0, 1], [0, 0]], "B": [[0], [1]], "Q": [[1, 0], [0, -0.01]], "R": [[1]]})");
-  EXPECT_EQ(Run("care --in " + in), 1);
-  EXPECT_EQ(nlohmann::json::parse(out_)["status"], "q_not_symmetric_psd");
+  EXPECT_EQ(Run("care --in " + in), 2);
+  EXPECT_NE(err_.find("q_not_symmetric_psd"), std::string::npos) << err_;
   EXPECT_EQ(Run("care --no-psd-check --in " + in), 0) << err_;
   const nlohmann::json r = nlohmann::json::parse(out_);
   EXPECT_EQ(r["status"], "success");

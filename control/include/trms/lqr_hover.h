@@ -17,14 +17,23 @@
 #pragma once
 
 #include "trms/controller.h"
+#include "trms/errors.h"
 
 namespace trms {
+
+// The CARE at hover has no stabilising solution for these (valid) weights:
+// an outcome of the design, which trms validate reports as a failed baseline
+// (exit 1), not as bad input.
+class LqrHoverNoCareSolution : public InputError {
+ public:
+  using InputError::InputError;
+};
 
 class LqrHover : public Controller {
  public:
   // Throws InputError when the config is invalid, the model has no hover
   // equilibrium, F at hover is singular (rcond below rcond_min) or the CARE
-  // at hover has no stabilising solution.
+  // at hover has no stabilising solution (LqrHoverNoCareSolution).
   LqrHover(const ControllerConfig& config, const Parameters& model);
 
   ControllerType type() const override { return ControllerType::kLqrHover; }

@@ -88,6 +88,13 @@ struct Scenario {
 // Reads a scenario file; throws trms::InputError (see above).
 Scenario LoadScenario(const std::string& path);
 
+// Parses the text of a scenario's csv term (header `t,value`, strictly
+// increasing t, finite numbers; a UTF-8 BOM accepted) into term->table_t/_v;
+// throws InputError naming file:line. (LoadScenario reads the file; the fuzz
+// target tests/fuzz/fuzz_scenario_csv.cc calls this directly.)
+constexpr double kMaxCsvTermMagnitude = 1e9;  // |t| and |value| of a csv term
+void ParseSignalCsvTable(const std::string& text, const std::string& file, SignalTerm* term);
+
 // The most control steps (duration / delta) one closed-loop run may take: a
 // run keeps ~26 numbers per step, so 1e6 steps are ~200 MB.
 constexpr double kMaxClosedLoopSteps = 1e6;

@@ -112,6 +112,9 @@ struct ValidationReport {
   ControllerConfig config;
   std::vector<ScenarioValidation> scenarios;
   bool all_passed = false;
+  // Non-empty when the baseline could not be built (its CARE at hover has no
+  // stabilising solution): no baseline runs, and the verdict is FAIL.
+  std::string baseline_failure;
   double wall_time_s = 0;
   int threads = 1;
   ValidationOptions options;

@@ -43,6 +43,12 @@ void WriteLog(const std::string& path, const Log& log);
 
 // Parses a comma-separated list of state column names ("alpha_v,alpha_h");
 // throws InputError naming the unknown one.
-std::array<bool, kNx> ParseStateColumns(const std::string& list);
+// `flag` names the option in messages (--columns, --channels, --noise).
+std::array<bool, kNx> ParseStateColumns(const std::string& list,
+                                        const std::string& flag = "--columns");
+
+// The largest magnitude a log value may have: beyond any TRMS quantity in SI
+// units (rad, rad/s, N m, s), and far below where the fit's sums overflow.
+constexpr double kMaxLogMagnitude = 1e9;
 
 }  // namespace trms
