@@ -19,7 +19,8 @@ std::vector<double> ParseNumberList(const std::string& flag, const std::string& 
     char* end = nullptr;
     const double v = std::strtod(field.c_str(), &end);
     if (field.empty() || *end != '\0' || !std::isfinite(v)) {
-      throw InputError(flag + ": '" + field + "' is not a finite number (in '" + text + "')");
+      throw InputError(flag + ": '" + Printable(field) + "' is not a finite number (in '" +
+                       Printable(text) + "')");
     }
     out.push_back(v);
   }

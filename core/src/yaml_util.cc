@@ -48,13 +48,14 @@ double YamlNumber(const std::string& path, const YAML::Node& node, const std::st
       throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not finite");
     }
   }
+  const std::string shown = Printable(text);
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || end == text.c_str() || *end != '\0') {
-    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not a number");
+    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + shown + "': not a number");
   }
   if (!std::isfinite(v)) {
-    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not finite");
+    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + shown + "': not finite");
   }
   return v;
 }
@@ -82,8 +83,8 @@ void YamlRejectUnknownKeys(const std::string& path, const YAML::Node& map,
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
       std::string known;
       for (const auto& a : allowed) known += (known.empty() ? "" : ", ") + a;
-      throw InputError(YamlWhere(path, kv.first) + ": " + where + ": unknown key '" + key +
-                       "' (allowed: " + known + ")");
+      throw InputError(YamlWhere(path, kv.first) + ": " + where + ": unknown key '" +
+                       Printable(key) + "' (allowed: " + known + ")");
     }
   }
 }

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <regex>
 #include <filesystem>
 #include <thread>
 
@@ -258,6 +259,37 @@ TEST(OutputFolder, AFolderOfOtherFilesOrHoldingAnInputIsNotReplaced) {
   EXPECT_TRUE(fs::exists(a));
 }
 
+TEST(OutputFolder, PlotFoldersAndOutputFoldersThatAreFilesOrHoldInputsAreRefused) {
+  TempDir dir;
+  const std::string log = dir.Write("logs/l.csv", "");
+  fs::create_directories(dir.File("logs"));
+  ASSERT_EQ(RunTrms(Simulate("--no-plot --out " + dir.File("logs/l.csv")), dir).exit_code, 0);
+  const std::string before = Slurp(dir.File("logs/l.csv"));
+  // identify --plots into the folder of its log (it writes <log>_fit.csv there).
+  auto r = RunTrms("identify --params " + kModel + " --log " + dir.File("logs/l.csv") + " --out " +
+                       dir.File("f.yaml") + " --plots " + dir.File("logs"),
+                   dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.err, HasSubstr("--plots"));
+  EXPECT_EQ(Slurp(dir.File("logs/l.csv")), before);
+  // validate --out naming a file, or a named pipe.
+  const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
+  r = RunTrms(Validate("--scenario " + a, dir.File("f.txt")), dir);
+  EXPECT_EQ(r.exit_code, 0) << "a new folder f.txt is fine: " << r.err;
+  dir.Write("plain.txt", "x");
+  r = RunTrms(Validate("--scenario " + a, dir.File("plain.txt")), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(Slurp(dir.File("plain.txt")), "x");
+  ASSERT_EQ(::mkfifo(dir.File("fifo").c_str(), 0644), 0);
+  r = RunTrms(Validate("--scenario " + a, dir.File("fifo")), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(fs::is_fifo(dir.File("fifo")));
+  // tune --plots naming a file.
+  r = RunTrms(Tune(a, dir.File("t.yaml"), "--plots " + dir.File("plain.txt")), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_FALSE(fs::exists(dir.File("t.yaml")));
+}
+
 // --- Bounds -------------------------------------------------------------------------
 
 TEST(Bounds, CountsThreadsAndSeedsOutsideTheirRangeExitTwoNamingTheFlag) {
@@ -299,6 +331,31 @@ TEST(Bounds, ThreadsBeyondTheHardwareAreClampedAndSaidSo) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_THAT(r.err, HasSubstr("--threads 100000: this machine has"));
   EXPECT_LT(s, 10.0);
+  // identify (3 GB and 13 s with 10 000 threads before) and tune clamp alike.
+  const auto id = RunTrms("identify --params " + kModel + " --log " +
+                              SourcePath("data/logs/train_prbs.csv") + " --threads 10000 --out " +
+                              dir.File("nodir/f.yaml"),
+                          dir);
+  EXPECT_EQ(id.exit_code, 2);
+  EXPECT_THAT(id.err, HasSubstr("--threads 10000: this machine has"));
+  const auto tu = RunTrms(Tune(a, dir.File("t.yaml"), "--threads 10000"), dir);
+  EXPECT_EQ(tu.exit_code, 0) << tu.err;
+  EXPECT_THAT(tu.err, HasSubstr("--threads 10000: this machine has"));
+}
+
+TEST(Bounds, TuneEtaOfAHugeBudgetDoesNotOverflow) {
+  TempDir dir;
+  const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
+  // An ETA of ~1e16 s (it printed "-35791394:-8"); stopped after 3 s.
+  const auto r = RunTrms("--version >/dev/null; timeout -s TERM 3 " + std::string(TRMS_BINARY) +
+                             " tune --model " + kModel + " --controller " + kController +
+                             " --scenario " + a + " --budget 9000000000000000000 --out " +
+                             dir.File("t.yaml"),
+                         dir);
+  EXPECT_THAT(r.err, HasSubstr("ETA --:--"));
+  // Never a negative field, only m:ss, h:mm:ss or "--:--".
+  EXPECT_FALSE(std::regex_search(r.err, std::regex(R"((ETA -[0-9])|(:-[0-9]))"))) << r.err;
+  EXPECT_FALSE(fs::exists(dir.File("t.yaml")));  // interrupted: nothing written
 }
 
 TEST(Bounds, ScenarioStepsAreBoundedNamingTheLimit) {
