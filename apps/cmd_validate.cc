@@ -9,6 +9,7 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
+#include "trms/lqr_hover.h"
 #include "trms/output_policy.h"
 #include "trms/tracking_validation.h"
 #include "trms/tuning.h"
@@ -66,6 +67,17 @@ int RunValidate(const ValidateArgs& a) {
   }
   std::string why;
   if (!opt.IsValid(&why)) throw InputError(why);
+  // The controller under test is built once here so that its errors name its
+  // file; an LQR whose CARE has no stabilising solution is a failed verdict.
+  try {
+    MakeController(config, model);
+  } catch (const LqrHoverNoCareSolution& e) {
+    std::fprintf(stderr, "trms validate: %s: %s: verdict FAIL (nothing written)\n",
+                 a.controller.c_str(), e.what());
+    return kExitFailed;
+  } catch (const InputError& e) {
+    throw InputError(a.controller + ": " + e.what());
+  }
   // The output folder: checked, locked and staged before any closed loop.
   OutputPlan plan;
   plan.Input("--model", a.model);

@@ -455,6 +455,24 @@ TEST(Verdicts, BaselineWithoutACareSolutionFailsTheVerdictButTheControllerRuns) 
   EXPECT_FALSE(j["all_passed"].get<bool>());
 }
 
+TEST(Verdicts, TestedLqrWithoutACareSolutionIsAFailureNamingItsFile) {
+  TempDir dir;
+  std::string c = Slurp(kController);
+  c.replace(c.find("type:        rh_lqr"), std::string("type:        rh_lqr").size(),
+            "type:        lqr_hover");
+  const auto q = c.find("Q:"), q_end = c.find('\n', q);
+  c.replace(q, q_end - q, "Q:           [1e12, 1e12, 1e12, 1e12, 1e12, 1e12]");
+  const auto rr = c.find("R:  "), r_end = c.find('\n', rr);
+  c.replace(rr, r_end - rr, "R:           [1e-12, 1e-12]");
+  const std::string ctrl = dir.Write("lqr.yaml", c);
+  const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
+  const auto r = RunTrms("validate --model " + kModel + " --controller " + ctrl + " --scenario " +
+                             a + " --out " + dir.File("o") + " --no-plots --quiet",
+                         dir);
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_THAT(r.err, HasSubstr("lqr.yaml: lqr_hover: no LQR at hover"));
+}
+
 // --- Exit codes and messages -----------------------------------------------------
 
 TEST(Messages, OverflowingLogValueIsBadInputNamingFileAndLine) {
