@@ -55,6 +55,22 @@ TEST(PipelineCli, IdentifyTuneValidateAndOneSummary) {
   EXPECT_THAT(summary, HasSubstr("| short |"));
   const nlohmann::json v = nlohmann::json::parse(Slurp(dir.File("out/validate/report.json")));
   EXPECT_EQ(v["scenarios"]["short"]["rh_lqr"]["monte_carlo"]["runs"].get<int>(), 2);
+  EXPECT_TRUE(fs::exists(dir.File("out/validate/stdout.txt")));
+  EXPECT_THAT(r.out, HasSubstr("trms pipeline: " + dir.File("out")));
+
+  // A rerun that fails in a later stage (a start controller tune rejects)
+  // leaves the previous folder as it was, and no temporary folder.
+  const std::string bad = dir.Write("bad.yaml", Slurp(kController) + "tuning:\n  mu: [0.99, 0.6]\n");
+  const auto again = RunTrms("pipeline --logs " + dir.File("logs") + " --params " + kModel +
+                                 " --controller " + bad + " --scenarios " + dir.File("scenarios") +
+                                 " --tune-on short --budget 10 --monte-carlo 0 --no-plots --out " +
+                                 dir.File("out"),
+                             dir);
+  EXPECT_EQ(again.exit_code, 2) << again.err;
+  EXPECT_EQ(Slurp(dir.File("out/summary.md")), summary);
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".out.tmp-"), std::string::npos) << e.path();
+  }
 }
 
 TEST(PipelineCli, BadFoldersAndFlagsExitTwo) {
