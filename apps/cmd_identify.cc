@@ -21,6 +21,7 @@
 #include "trms/fit_report.h"
 #include "trms/identify.h"
 #include "trms/io.h"
+#include "trms/output_policy.h"
 #include "trms/parameters.h"
 #include "trms/plot.h"
 
@@ -53,7 +54,7 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
       const std::string field = rest.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
       const size_t eq = field.find('=');
       if (eq == std::string::npos) throw InputError("--noise: '" + field + "' is not CHANNEL=SIGMA");
-      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq));
+      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq), "noise_sigma");
       const std::vector<double> v = ParseNumberList("--noise " + field, field.substr(eq + 1));
       if (v.size() != 1 || !(v[0] > 0)) throw InputError("--noise " + field + ": SIGMA must be > 0");
       for (int c = 0; c < kNx; ++c) {
@@ -62,14 +63,6 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
       if (comma == std::string::npos) break;
       pos = comma + 1;
     }
-  }
-}
-
-void RequireWritableParent(const std::string& flag, const std::string& path) {
-  namespace fs = std::filesystem;
-  const fs::path parent = fs::path(path).parent_path();
-  if (!parent.empty() && !fs::is_directory(parent)) {
-    throw InputError(flag + " " + path + ": folder " + parent.string() + " does not exist");
   }
 }
 
@@ -87,7 +80,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   IdentifyOptions o;
   o.fit.segment_seconds = a.segment;
   o.fit.substeps = a.substeps;
-  o.fit.num_threads = a.threads;
+  o.fit.num_threads = ClampThreads("--threads", a.threads);
   o.fit.max_iterations = a.max_iterations;
   o.fit.loss = ParseLossType(a.loss);
   o.fit.loss_scale = a.loss_scale;
@@ -96,7 +89,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   if (!a.channels.empty()) {
-    o.fit.use_channel = ParseStateColumns(a.channels);
+    o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
   }
   o.auto_fix = a.auto_fix;
@@ -105,8 +98,14 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   std::string why;
   if (!o.IsValid(&why)) throw InputError("identify: " + why);
 
-  RequireWritableParent("--out", a.out);
-  if (!a.report.empty()) RequireWritableParent("--report", a.report);
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  for (const std::string& p : a.logs) plan.Input("--log", p);
+  for (const std::string& p : a.validate) plan.Input("--validate", p);
+  plan.File("--out", a.out);
+  plan.File("--report", a.report);
+  plan.Folder("--plots", a.plots);
+  plan.Check();
   if (!a.plots.empty() && !GnuplotAvailable()) {
     throw InputError("--plots: gnuplot not found on PATH (scripts/setup.sh installs gnuplot-nox)");
   }
@@ -154,23 +153,21 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   ctx.train_paths = a.logs;
   ctx.validate_paths = a.validate;
   out << IdentifyReportText(result, o);
+  OutputTransaction outputs;  // every output, or none
   if (!result.ok) {
     if (!a.report.empty()) {
       WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
+      outputs.Commit();
       Print(out, "  report (status failed): %s\n", a.report.c_str());
     }
     std::fprintf(stderr, "trms identify: fit failed: %s (no %s written)\n", result.message.c_str(),
                  a.out.c_str());
     return kExitFailed;
   }
-  if (!a.plots.empty()) {
-    for (const std::string& png : WriteIdentifyPlots(result, train, validate, a.plots)) {
-      Print(out, "  plot: %s\n", png.c_str());
-    }
-  }
+  std::vector<std::string> pngs;
+  if (!a.plots.empty()) pngs = WriteIdentifyPlots(result, train, validate, a.plots);
   if (!a.report.empty()) {
     WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
-    Print(out, "  report: %s\n", a.report.c_str());
   }
   std::vector<std::string> header = {"Fitted by trms identify from " + a.params + " and the logs:"};
   for (const std::string& p : a.logs) header.push_back("  " + p);
@@ -190,6 +187,9 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   }
   if (!a.report.empty()) header.push_back("Standard errors and validation: " + a.report);
   SaveParameters(a.out, result.fit.estimate, header);
+  outputs.Commit();
+  for (const std::string& png : pngs) Print(out, "  plot: %s\n", png.c_str());
+  if (!a.report.empty()) Print(out, "  report: %s\n", a.report.c_str());
   Print(out, "  parameters: %s\n", a.out.c_str());
   return kExitOk;
 }

@@ -28,6 +28,7 @@
 #include "trms/io.h"
 #include "trms/parallel.h"
 #include "trms/parameters.h"
+#include "trms/output_policy.h"
 
 namespace trms::app {
 
@@ -115,8 +116,8 @@ const ControllerValidation* FindRun(const ScenarioValidation& sv, const std::str
 }
 
 int RunPipeline(const PipelineArgs& a) {
-  MakeDirectories(a.out);
-  const std::string out = fs::absolute(a.out).string();
+  const int nthreads = ClampThreads("--threads", a.threads);
+  CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   const std::vector<std::string> train = Glob(a.logs, a.train_glob);
   const std::vector<std::string> held_out = Glob(a.logs, a.validate_glob);
   if (train.empty()) {
@@ -134,7 +135,18 @@ int RunPipeline(const PipelineArgs& a) {
       tune_files.push_back(f);
     }
   }
-  const int nthreads = ResolveThreads(a.threads);
+  // The output folder as a whole (output_policy.h): locked, written into a
+  // fresh sibling and swapped in only when the run completes, so a failed or
+  // interrupted run leaves the previous folder intact.
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  plan.Input("--controller", a.controller);
+  plan.Input("--logs", a.logs);
+  plan.Input("--scenarios", a.scenarios);
+  plan.WholeFolder("--out", a.out);
+  plan.Check();
+  OutputFolder folder("--out", a.out, "pipeline", "summary.md");
+  const std::string out = folder.staging();
   const std::string threads = " --threads " + std::to_string(nthreads);
   MakeDirectories(out + "/identify");
   MakeDirectories(out + "/tune");
@@ -206,10 +218,14 @@ int RunPipeline(const PipelineArgs& a) {
   }
   cmd += " --seed " + std::to_string(va_args.seed) + threads + " --out " + Quote(va_args.out) +
          (a.no_plots ? " --no-plots" : "");
-  MakeDirectories(out + "/validate");
+  // The validate stage swaps its own --out folder in: its log is moved into it after.
   ValidationReport var;
-  const StageResult va = RunStage("validate", cmd, out + "/validate/stdout.txt",
+  const StageResult va = RunStage("validate", cmd, out + "/.validate_stdout.txt",
                                   [&](std::ostream& o) { return RunValidate(va_args, o, &var); });
+  {
+    std::error_code ec;
+    fs::rename(out + "/.validate_stdout.txt", out + "/validate/stdout.txt", ec);
+  }
   if (va.exit_code == kExitError) {
     std::fprintf(stderr, "trms pipeline: validation could not run (exit 2)\n");
     return kExitError;
@@ -232,7 +248,7 @@ int RunPipeline(const PipelineArgs& a) {
      << " | [report.md](validate/report.md), [report.json](validate/report.json) |\n\n";
 
   const FitResult& fit = idr.fit;
-  screen << "trms pipeline: " << out << "\n";
+  screen << "trms pipeline: " << folder.target() << "\n";
   screen << "  identify  " << Num(id.seconds, 3) << " s: " << fit.solver.iterations
          << " iterations, " << fit.solver.termination << ", " << fit.unidentifiable.size()
          << " unidentifiable\n";
@@ -312,7 +328,8 @@ int RunPipeline(const PipelineArgs& a) {
   }
   md << "\n";
   WriteFileAtomically(out + "/summary.md", md.str());
-  screen << "  summary: " << out << "/summary.md\n";
+  folder.Commit();
+  screen << "  summary: " << folder.target() << "/summary.md\n";
   std::fputs(screen.str().c_str(), stdout);
   return va.exit_code == 0 ? kExitOk : kExitFailed;
 }
@@ -337,7 +354,8 @@ void RegisterPipeline(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--monte-carlo", a->monte_carlo,
                   "Plants drawn from the fit's uncertainty in the validation (0: none)")
       ->capture_default_str();
-  sub->add_option("--seed", a->seed, "Seed (tuning, Monte-Carlo)")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed (tuning, Monte-Carlo)")->check(SeedValidator())
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");

@@ -11,7 +11,10 @@
 #include "commands.h"
 #include "stages.h"
 #include "trms/errors.h"
+#include "trms/lqr_hover.h"
+#include "trms/output_policy.h"
 #include "trms/tracking_validation.h"
+#include "trms/tuning.h"
 #include "trms/validation_report.h"
 
 namespace trms::app {
@@ -19,6 +22,14 @@ namespace trms::app {
 int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* result_out) {
   const Parameters model = LoadParameters(a.model);
   const ControllerConfig config = LoadControllerConfig(a.controller);
+  {
+    // The file's `tuning:` section is checked as trms tune checks it.
+    TuningBounds bounds;
+    LoadTuningBounds(a.controller, &bounds);
+    bounds.Resolve(config);
+    std::string why;
+    if (!bounds.IsValid(&why)) throw InputError(a.controller + ": tuning: " + why);
+  }
   std::vector<Scenario> scenarios;
   for (const auto& s : a.scenarios) scenarios.push_back(LoadScenario(s));
   for (size_t i = 0; i < scenarios.size(); ++i) {
@@ -38,12 +49,38 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
     opt.baseline = LoadControllerConfig(a.baseline);
     opt.baseline_source = a.baseline;
   }
-  opt.monte_carlo = a.monte_carlo;
+  opt.monte_carlo = CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   if (!a.report_from.empty()) opt.distribution = LoadPlantDistribution(a.report_from);
   opt.seed = a.seed;
-  opt.threads = a.threads;
+  opt.threads = ClampThreads("--threads", a.threads);
+  for (const Scenario& s : scenarios) {
+    CheckScenarioSteps(s, config.delta, a.controller);
+    if (opt.baseline) CheckScenarioSteps(s, opt.baseline->delta, a.baseline);
+  }
   std::string why;
   if (!opt.IsValid(&why)) throw InputError(why);
+  // The controller under test is built once here so that its errors name its
+  // file; an LQR whose CARE has no stabilising solution is a failed verdict.
+  try {
+    MakeController(config, model);
+  } catch (const LqrHoverNoCareSolution& e) {
+    std::fprintf(stderr, "trms validate: %s: %s: verdict FAIL (nothing written)\n",
+                 a.controller.c_str(), e.what());
+    return kExitFailed;
+  } catch (const InputError& e) {
+    throw InputError(a.controller + ": " + e.what());
+  }
+  // The output folder: checked, locked and staged before any closed loop.
+  OutputPlan plan;
+  plan.Input("--model", a.model);
+  plan.Input("--controller", a.controller);
+  plan.Input("--plant", a.plant);
+  plan.Input("--baseline", a.baseline);
+  plan.Input("--report-from", a.report_from);
+  for (const Scenario& s : scenarios) AddScenarioInputs(s, &plan);
+  plan.WholeFolder("--out", a.out);
+  plan.Check();
+  OutputFolder folder("--out", a.out, "validate", "report.json");
   const bool tty = isatty(fileno(stderr)) != 0;
   const ValidationReport report = RunValidation(
       model, config, scenarios, opt, [&](int done, int total) {
@@ -60,7 +97,8 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   named.model_source = a.model;
   named.controller_source = a.controller;
   if (result_out) *result_out = named;
-  const auto files = WriteValidationOutputs(named, a.out, !a.no_plots);
+  const auto files = WriteValidationOutputs(named, folder.staging(), !a.no_plots);
+  folder.Commit();  // the new folder replaces the previous one as a whole
   Print(out, "trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
         ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
   Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
@@ -82,6 +120,9 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
         for (const auto& f : cv->run.threshold_failures) Print(out, "      %s\n", f.c_str());
       }
     }
+  }
+  if (!report.baseline_failure.empty()) {
+    Print(out, "  baseline failed: %s\n", report.baseline_failure.c_str());
   }
   Print(out, "  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
         files.size());
@@ -108,7 +149,8 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
                   "Number of plants drawn from --report-from's estimate and covariance")
       ->capture_default_str();
   sub->add_option("--report-from", a->report_from, "Identification report (trms identify --report)");
-  sub->add_option("--seed", a->seed, "Seed of the Monte-Carlo draws")->capture_default_str();
+  sub->add_option("--seed", a->seed, "Seed of the Monte-Carlo draws")->check(SeedValidator())
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");

@@ -116,7 +116,7 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
     if (!WithinBounds(x, options)) {
       res.status = ClosedLoopStatus::kDiverged;
       res.failure_time = t;
-      res.message = "diverged at t = " + FormatDouble(t) + " s: " + OutOfBounds(x, options);
+      res.message = "diverged at t = " + FormatTime(t) + " s: " + OutOfBounds(x, options);
       break;
     }
     StateVector xm = x;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -37,7 +38,15 @@ void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& fn) {
   if (workers > 1) {
     std::vector<std::thread> pool;
     pool.reserve(workers - 1);
-    for (size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+    for (size_t t = 1; t < workers; ++t) {
+      // A thread the system cannot create (ulimit -u, memory) is not an
+      // error: the threads that exist, and this one, do the work.
+      try {
+        pool.emplace_back(work);
+      } catch (const std::system_error&) {
+        break;
+      }
+    }
     work();
     for (auto& th : pool) th.join();
   } else {

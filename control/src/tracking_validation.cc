@@ -1,5 +1,7 @@
 #include "trms/tracking_validation.h"
 
+#include "trms/lqr_hover.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -178,14 +180,24 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   report.config = config;
   report.options = options;
   report.threads = ResolveThreads(options.threads);
-  const bool with_baseline = config.type != ControllerType::kLqrHover;
+  bool with_baseline = config.type != ControllerType::kLqrHover;
   ControllerConfig baseline = options.baseline ? *options.baseline : config;
   baseline.type = ControllerType::kLqrHover;
   baseline.u_min = config.u_min;
   baseline.u_max = config.u_max;
   // Controllers are built once here so a bad config fails before any run.
   MakeController(config, model);
-  MakeController(baseline, model);
+  if (with_baseline) {
+    try {
+      MakeController(baseline, model);
+    } catch (const LqrHoverNoCareSolution& e) {
+      // Valid weights without a design: the tested controller still runs.
+      report.baseline_failure =
+          std::string(e.what()) + " for the weights of " +
+          (options.baseline_source.empty() ? std::string("the controller") : options.baseline_source);
+      with_baseline = false;
+    }
+  }
 
   // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested / 1 baseline).
   struct Job {
@@ -314,7 +326,7 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
       }
     }
   }
-  report.all_passed = true;
+  report.all_passed = report.baseline_failure.empty();
   for (auto& sv : report.scenarios) {
     sv.passed = sv.tested.run.passed;
     report.all_passed = report.all_passed && sv.passed;

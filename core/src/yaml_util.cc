@@ -11,11 +11,20 @@ namespace trms {
 
 YAML::Node LoadYamlFile(const std::string& path) {
   const std::string text = ReadFile(path);
+  CheckNestingDepth(text, path, /*yaml=*/true);
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    // One document: a second one after '---' would be silently ignored.
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (docs.size() > 1) {
+      const YAML::Mark m = docs[1].Mark();
+      throw InputError(path + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : std::string()) +
+                       ": a second YAML document (after '---'): one document per file");
+    }
+    if (!docs.empty()) root = docs[0];
   } catch (const YAML::Exception& e) {
-    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " +
+                     Printable(e.msg));
   }
   if (!root || root.IsNull()) throw InputError(path + ": empty file");
   return root;
@@ -39,13 +48,14 @@ double YamlNumber(const std::string& path, const YAML::Node& node, const std::st
       throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not finite");
     }
   }
+  const std::string shown = Printable(text);
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || end == text.c_str() || *end != '\0') {
-    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not a number");
+    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + shown + "': not a number");
   }
   if (!std::isfinite(v)) {
-    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + text + "': not finite");
+    throw InputError(YamlWhere(path, node) + ": " + key + " = '" + shown + "': not finite");
   }
   return v;
 }
@@ -73,8 +83,8 @@ void YamlRejectUnknownKeys(const std::string& path, const YAML::Node& map,
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
       std::string known;
       for (const auto& a : allowed) known += (known.empty() ? "" : ", ") + a;
-      throw InputError(YamlWhere(path, kv.first) + ": " + where + ": unknown key '" + key +
-                       "' (allowed: " + known + ")");
+      throw InputError(YamlWhere(path, kv.first) + ": " + where + ": unknown key '" +
+                       Printable(key) + "' (allowed: " + known + ")");
     }
   }
 }

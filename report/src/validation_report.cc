@@ -89,6 +89,7 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
   j["baseline"] = report.options.baseline_source.empty() ? report.controller_source
                                                          : report.options.baseline_source;
   j["all_passed"] = report.all_passed;
+  if (!report.baseline_failure.empty()) j["baseline_failure"] = report.baseline_failure;
   j["wall_time_s"] = report.wall_time_s;
   j["threads"] = report.threads;
   j["monte_carlo"] = report.options.monte_carlo;
@@ -150,6 +151,9 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
      << "` with the same input bounds. "
      << "Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
      << Fmt(report.wall_time_s, 3) << " s on " << report.threads << " thread(s).\n\n";
+  if (!report.baseline_failure.empty()) {
+    md << "**Baseline failed**: " << report.baseline_failure << " (no baseline runs).\n\n";
+  }
   md << "| scenario | controller | status | RMSE α_v [rad] | RMSE α_h [rad] | after transient α_v | "
         "after transient α_h | max abs error after transient α_v / α_h | effort τ_m / τ_t [N²m²s] | on bound τ_m / τ_t "
         "| rescales | saturations | singular F | CARE fallbacks | step median / p99 [µs] | verdict |\n";

@@ -1,4 +1,4 @@
-// Control benchmarks: one adaptive RH-LQR sample (MODEL.md steps 2-6) at
+// Control benchmarks: one adaptive RH-LQR sample (docs/model.md steps 2-6) at
 // tracking states of the fig4 loop, and the whole 60 s fig4 closed loop, with
 // the hover-LQR baseline measured in the same run for comparison.
 //
@@ -39,7 +39,7 @@ double Percentile(std::vector<double> v, double q) {
   return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
-// One Step() (MODEL.md steps 2-6 for rh_lqr) at the tracking states of the
+// One Step() (docs/model.md steps 2-6 for rh_lqr) at the tracking states of the
 // fig4 closed loop after its 10 s transient: the plant really runs (so the
 // controller's memory x^, u^, R, warm-start X is that of the loop), but only
 // the Step() call is timed (manual time); the loop restarts from x0 at 60 s

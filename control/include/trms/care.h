@@ -2,7 +2,7 @@
 //
 //   A'X + XA - X B R^-1 B' X + Q = 0,     K = R^-1 B' X,
 //
-// (MODEL.md step 5 writes it as L B R^-1 B' L - A'L - LA = Q, the same
+// (docs/model.md step 5 writes it as L B R^-1 B' L - A'L - LA = Q, the same
 // equation), solved for the stabilising X (eig(A - B K) in the open left half
 // plane). A: n x n, B: n x m, Q: n x n symmetric positive semidefinite,
 // R: m x m symmetric positive definite, n, m >= 1; any consistent units (X has

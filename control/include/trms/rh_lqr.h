@@ -3,7 +3,7 @@
 //
 //  2. A = df/dx, B = df/du at (x, u^) by autodiff of the one model
 //     (trms::Linearize, d = 0: the controller does not know the disturbance);
-//     d = f(x, u^) - A x - B u^                 (MODEL.md [fix]: x, not x^)
+//     d = f(x, u^) - A x - B u^                 (docs/model.md's fix: x, not x^)
 //     c^ = (x - x^)/delta - f(x, u^)            (0 at the first sample)
 //     v^ = y^ - C x^
 //     r = w(t) + [w(t - delta) - y^]            (w(t - delta) = w(0) at t = 0)
@@ -11,7 +11,7 @@
 //     number of the equilibrated F (steady_state.h) is below rcond_min; then
 //     the previous input is held.
 //  4. (x_s, u_s) = F^-1 (-d - c^ ; r - v^)
-//  5. X = stabilising solution of A'X + XA - X B R^-1 B' X + Q = 0 (MODEL.md's
+//  5. X = stabilising solution of A'X + XA - X B R^-1 B' X + Q = 0 (docs/model.md's
 //     L; FixedCareSolver<6,2>, cold (Schur) at the first sample and after
 //     Reset, else Newton-Kleinman warm-started from the previous sample's X, or
 //     from 2 X_{k-1} - X_{k-2} when the last two samples used the same R (one
@@ -25,7 +25,7 @@
 //  7. u is applied for delta (the caller's zero-order hold).
 //  8. x^ = x, u^ = u, y^ = y, R := mu R with s not below R_min.
 //
-// Decisions where MODEL.md is silent (each also in the report of the branch):
+// Decisions where the paper is silent (also in docs/model.md):
 //  * Equilibration in step 3. F mixes units: the input columns of B are
 //    ~1/a7 = 1.6e4 and ~1/a6 = 8e4 while the output rows are 1, so the raw
 //    rcond is small for a perfectly regular F and would depend on units. The
@@ -38,7 +38,7 @@
 //    interval just elapsed. "Go back to step 2" in the paper cannot mean a
 //    stale x^ two samples old divided by one delta.
 //  * Start-up with the rotors stopped (the paper's x0 = 0). There d(w|w|)/dw
-//    = 0, so A has no thrust derivative and F is exactly singular (MODEL.md
+//    = 0, so A has no thrust derivative and F is exactly singular (docs/model.md
 //    step 3: (x, u) = (e_omega_m, (Bmr, 0)) is in its null space). The paper's
 //    u^ = 0 held forever would never start the rotors. The input held before
 //    the first regular sample (the "previous input" of step 3 when there is
@@ -46,7 +46,7 @@
 //    controller's model (ComputeEquilibrium(p, 0, 0).u, clipped onto U). It
 //    spins both rotors towards their hover speeds; as soon as F is regular
 //    (after one sample on the Table I model) the algorithm runs as written.
-//    MODEL.md step 1's u^ = 0 is kept: it is the linearisation input of the
+//    Step 1's u^ = 0 is kept: it is the linearisation input of the
 //    first sample only (c^ = 0 there). f is affine in u, but A is not
 //    independent of u^: M(alpha_v)^-1 multiplies the torques, so the alpha_v
 //    column of A (and d) depend on u^; B depends on x only.
@@ -61,7 +61,7 @@
 //    worse than the fixed-gain baseline (data/scenarios/noise.yaml). The
 //    optional controller key c_hat_filter = tau > 0 low-passes c^,
 //    c_f := c_f + delta/(tau + delta) (c^ - c_f), a disturbance estimate of
-//    bandwidth ~1/tau; 0 keeps MODEL.md's c^.
+//    bandwidth ~1/tau; 0 keeps the paper's c^.
 //
 // Step() allocates nothing: fixed-size Eigen types, the model's Jet
 // linearisation on the stack, the fixed-size CARE solver and factorisations

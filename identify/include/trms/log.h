@@ -43,6 +43,13 @@ void WriteLog(const std::string& path, const Log& log);
 
 // Parses a comma-separated list of state column names ("alpha_v,alpha_h");
 // throws InputError naming the unknown one.
-std::array<bool, kNx> ParseStateColumns(const std::string& list);
+// `field` names the option in messages, in backquotes (the CLI turns
+// `columns`, `use_channel`, `noise_sigma` into its flags).
+std::array<bool, kNx> ParseStateColumns(const std::string& list,
+                                        const std::string& field = "columns");
+
+// The largest magnitude a log value may have: beyond any TRMS quantity in SI
+// units (rad, rad/s, N m, s), and far below where the fit's sums overflow.
+constexpr double kMaxLogMagnitude = 1e9;
 
 }  // namespace trms
