@@ -44,7 +44,7 @@ struct PipelineArgs {
   // controller that diverged on the noise, rest-start and faster-reference
   // scenarios (measured; docs/tune.md).
   std::string tune_on = "fig4,fig5,noise,rest_start,mismatch15";
-  int64_t budget = 250;  // ~80 s on 2 cores (0.3 s per candidate over 5 scenarios)
+  int64_t budget = 1000;  // candidates over the 5 tuning scenarios (timing: README)
   int monte_carlo = 20, threads = 0;
   uint64_t seed = 1;
   bool no_plots = false;

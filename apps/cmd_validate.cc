@@ -53,6 +53,7 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   if (!a.report_from.empty()) opt.distribution = LoadPlantDistribution(a.report_from);
   opt.seed = a.seed;
   opt.threads = ClampThreads("--threads", a.threads);
+  if (a.accurate) opt.closed_loop.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();
   for (const Scenario& s : scenarios) {
     CheckScenarioSteps(s, config.delta, a.controller);
     if (opt.baseline) CheckScenarioSteps(s, opt.baseline->delta, a.baseline);
@@ -154,6 +155,9 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");
+  sub->add_flag("--accurate", a->accurate,
+                "High-accuracy plant integration: CVODE Adams at rtol 1e-10 (default: "
+                "Dormand-Prince 5(4) at rtol 1e-7, ~10x faster)");
   sub->add_flag("--quiet", a->quiet, "No progress on stderr");
   registry.Add(sub, [a]() { return RunValidate(*a, std::cout); });
 }

@@ -53,6 +53,7 @@ struct ValidateArgs {
   uint64_t seed = 1;
   bool no_plots = false;
   bool quiet = false;
+  bool accurate = false;  // the plant by CVODE at rtol 1e-10 instead of Dormand-Prince
 };
 
 // `result` (optional) receives the typed result when the stage got that far.

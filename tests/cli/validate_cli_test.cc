@@ -44,6 +44,29 @@ TEST(ValidateCli, HelpListsTheFlags) {
   }
 }
 
+// --accurate: the plant by CVODE at rtol 1e-10 instead of Dormand-Prince. On
+// this scenario the two agree on every reported metric of the baseline to
+// 1e-6 relative and on the verdict (the adaptive loop's own sensitivity:
+// closed_loop_test.cc).
+TEST(ValidateCli, AccurateModeAgreesWithTheDefaultIntegrator) {
+  TempDir dir;
+  const std::string sc = dir.Write("short.yaml", std::string(kShort) +
+                                                     "thresholds:\n  rmse_after_transient: "
+                                                     "{alpha_v: 0.05, alpha_h: 0.1}\n");
+  const auto fast = RunTrms(Validate(sc, dir.File("fast")), dir);
+  const auto accurate = RunTrms(Validate(sc, dir.File("accurate"), "--accurate"), dir);
+  ASSERT_EQ(fast.exit_code, 0) << fast.err;
+  ASSERT_EQ(accurate.exit_code, 0) << accurate.err;
+  const nlohmann::json a = nlohmann::json::parse(Slurp(dir.File("fast/report.json")));
+  const nlohmann::json b = nlohmann::json::parse(Slurp(dir.File("accurate/report.json")));
+  for (const char* ch : {"alpha_v", "alpha_h"}) {
+    const double x = a["scenarios"]["short"]["lqr_hover"]["rmse_after_transient"][ch];
+    const double y = b["scenarios"]["short"]["lqr_hover"]["rmse_after_transient"][ch];
+    EXPECT_NEAR(x, y, 1e-6 * y) << ch;
+    EXPECT_EQ(a["scenarios"]["short"]["rh_lqr"]["passed"], b["scenarios"]["short"]["rh_lqr"]["passed"]);
+  }
+}
+
 TEST(ValidateCli, ReportTracesAndVerdict) {
   TempDir dir;
   const std::string sc = dir.Write("short.yaml", std::string(kShort) +
