@@ -33,6 +33,29 @@
 namespace trms::app {
 
 namespace {
+
+// The stages ran with the staging folder's paths (output_policy.h), and their
+// reports and stdout logs name their inputs and outputs by those paths: once
+// the folder is swapped in they must name the target. Rewrites the staging
+// path to the target's in every text output (JSON, Markdown, YAML, CSV,
+// logs); plots are left alone.
+void RelocateStagedPaths(const std::string& staging, const std::string& target) {
+  namespace fs = std::filesystem;
+  for (const auto& entry : fs::recursive_directory_iterator(staging)) {
+    if (!entry.is_regular_file()) continue;
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".json" && ext != ".md" && ext != ".yaml" && ext != ".csv" && ext != ".txt") continue;
+    const std::string path = entry.path().string();
+    std::string text = ReadFile(path);
+    bool changed = false;
+    for (size_t pos = text.find(staging); pos != std::string::npos;
+         pos = text.find(staging, pos + target.size())) {
+      text.replace(pos, staging.size(), target);
+      changed = true;
+    }
+    if (changed) WriteFileAtomically(path, text);
+  }
+}
 namespace fs = std::filesystem;
 
 struct PipelineArgs {
@@ -328,6 +351,7 @@ int RunPipeline(const PipelineArgs& a) {
   }
   md << "\n";
   WriteFileAtomically(out + "/summary.md", md.str());
+  RelocateStagedPaths(out, folder.target());
   folder.Commit();
   screen << "  summary: " << folder.target() << "/summary.md\n";
   std::fputs(screen.str().c_str(), stdout);

@@ -31,7 +31,8 @@ if(TRMS_BUILD_TESTS)
   endforeach()
   # The small fixed-size CARE solvers only the tests use (care_instances.cc)
   # are instantiated from the library's private implementation header.
-  target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances.cc)
+  target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances_2x1.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
   target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
 endif()

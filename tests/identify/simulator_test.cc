@@ -34,6 +34,15 @@ std::vector<StateVector> Rk4Reference(const Parameters& p, const StateVector& x0
 // moment, so the pivot stays at rest and
 //   a7 dw/dt = -ktv w^2 - Bmr w  =>  w(t) = b w0 e^{-bt} / (b + k w0 (1 - e^{-bt}))
 // with b = Bmr / a7, k = ktv / a7.
+// 20 s of multisine around the Table I hover, 100 Hz: the accuracy tests' input.
+InputSequence Multisine20s(const Equilibrium& hover) {
+  ExcitationOptions eo;
+  eo.duration = 20;
+  eo.dt = 0.01;
+  eo.seed = 3;
+  return MakeExcitation(hover.u, eo);
+}
+
 TEST(Simulator, RotorSpinDownMatchesAnalyticSolution) {
   Parameters p = NominalParameters();
   p.kfv = 0;
@@ -65,11 +74,7 @@ TEST(Simulator, RotorSpinDownMatchesAnalyticSolution) {
 TEST(Simulator, AgreesWithFineRk4OverTwentySecondsOfMultisine) {
   const Parameters p = NominalParameters();
   const Equilibrium hover = ComputeEquilibrium(p, 0, 0);
-  ExcitationOptions eo;
-  eo.duration = 20;
-  eo.dt = 0.01;
-  eo.seed = 3;
-  const InputSequence seq = MakeExcitation(hover.u, eo);
+  const InputSequence seq = Multisine20s(hover);
   const auto ref = Rk4Reference(p, hover.x, seq, 40);      // h = 2.5e-4 s
   const auto ref2 = Rk4Reference(p, hover.x, seq, 80);     // h = 1.25e-4 s
   SimulatorOptions opt;
@@ -101,11 +106,7 @@ TEST(Simulator, AgreesWithFineRk4OverTwentySecondsOfMultisine) {
 TEST(Simulator, FixedPointIterationAgreesWithFineRk4) {
   const Parameters p = NominalParameters();
   const Equilibrium hover = ComputeEquilibrium(p, 0, 0);
-  ExcitationOptions eo;
-  eo.duration = 20;
-  eo.dt = 0.01;
-  eo.seed = 3;
-  const InputSequence seq = MakeExcitation(hover.u, eo);
+  const InputSequence seq = Multisine20s(hover);
   const auto ref = Rk4Reference(p, hover.x, seq, 80);
   for (const double tol : {1e-10, 1e-6}) {
     SimulatorOptions newton;
@@ -149,11 +150,7 @@ TEST(Simulator, FixedPointIterationAgreesWithFineRk4) {
 TEST(Simulator, DormandPrinceAgreesWithFineRk4) {
   const Parameters p = NominalParameters();
   const Equilibrium hover = ComputeEquilibrium(p, 0, 0);
-  ExcitationOptions eo;
-  eo.duration = 20;
-  eo.dt = 0.01;
-  eo.seed = 3;
-  const InputSequence seq = MakeExcitation(hover.u, eo);
+  const InputSequence seq = Multisine20s(hover);
   const auto ref = Rk4Reference(p, hover.x, seq, 80);
   for (const double tol : {1e-7, 1e-10}) {
     SimulatorOptions dp;
