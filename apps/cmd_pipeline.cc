@@ -34,11 +34,19 @@ namespace trms::app {
 
 namespace {
 
-// The stages ran with the staging folder's paths (output_policy.h), and their
-// reports and stdout logs name their inputs and outputs by those paths: once
-// the folder is swapped in they must name the target. Rewrites the staging
-// path to the target's in every text output (JSON, Markdown, YAML, CSV,
-// logs); plots are left alone.
+// The stages run with the staging folder's paths (output_policy.h): what they
+// print and write names the folder the user asked for instead, which is where
+// everything is once the staging folder is swapped in.
+std::string Relocated(std::string text, const std::string& staging, const std::string& target) {
+  for (size_t pos = text.find(staging); pos != std::string::npos;
+       pos = text.find(staging, pos + target.size())) {
+    text.replace(pos, staging.size(), target);
+  }
+  return text;
+}
+
+// Relocated() on every text output of the staging folder (JSON, Markdown,
+// YAML, CSV, logs); plots are left alone.
 void RelocateStagedPaths(const std::string& staging, const std::string& target) {
   namespace fs = std::filesystem;
   for (const auto& entry : fs::recursive_directory_iterator(staging)) {
@@ -46,16 +54,12 @@ void RelocateStagedPaths(const std::string& staging, const std::string& target) 
     const std::string ext = entry.path().extension().string();
     if (ext != ".json" && ext != ".md" && ext != ".yaml" && ext != ".csv" && ext != ".txt") continue;
     const std::string path = entry.path().string();
-    std::string text = ReadFile(path);
-    bool changed = false;
-    for (size_t pos = text.find(staging); pos != std::string::npos;
-         pos = text.find(staging, pos + target.size())) {
-      text.replace(pos, staging.size(), target);
-      changed = true;
-    }
-    if (changed) WriteFileAtomically(path, text);
+    const std::string text = ReadFile(path);
+    const std::string moved = Relocated(text, staging, target);
+    if (moved != text) WriteFileAtomically(path, moved);
   }
 }
+
 namespace fs = std::filesystem;
 
 struct PipelineArgs {
@@ -103,9 +107,11 @@ struct StageResult {
 // Runs one stage: echoes its command line, writes its stdout summary to `log`
 // and to stderr, and turns an error into the subcommand's "trms: error: ..."
 // line and exit code 2.
+// `paths` maps the staging folder onto the target in what the stage prints.
 StageResult RunStage(const std::string& name, const std::string& command, const std::string& log,
-                     const std::function<int(std::ostream&)>& stage) {
-  std::fprintf(stderr, "== trms pipeline: %s\n   %s\n", name.c_str(), command.c_str());
+                     const std::function<int(std::ostream&)>& stage,
+                     const std::function<std::string(const std::string&)>& paths) {
+  std::fprintf(stderr, "== trms pipeline: %s\n   %s\n", name.c_str(), paths(command).c_str());
   const auto t0 = std::chrono::steady_clock::now();
   std::ostringstream out;
   StageResult r;
@@ -117,8 +123,8 @@ StageResult RunStage(const std::string& name, const std::string& command, const 
     r.exit_code = kExitError;
   }
   WriteFileAtomically(log, out.str());
-  std::fputs(out.str().c_str(), stderr);
-  if (!error.empty()) std::fprintf(stderr, "trms: error: %s\n", error.c_str());
+  std::fputs(paths(out.str()).c_str(), stderr);
+  if (!error.empty()) std::fprintf(stderr, "trms: error: %s\n", paths(error).c_str());
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -170,6 +176,7 @@ int RunPipeline(const PipelineArgs& a) {
   plan.Check();
   OutputFolder folder("--out", a.out, "pipeline", "summary.md");
   const std::string out = folder.staging();
+  const auto paths = [&](const std::string& text) { return Relocated(text, out, folder.target()); };
   const std::string threads = " --threads " + std::to_string(nthreads);
   MakeDirectories(out + "/identify");
   MakeDirectories(out + "/tune");
@@ -190,7 +197,7 @@ int RunPipeline(const PipelineArgs& a) {
          (ia.plots.empty() ? "" : " --plots " + Quote(ia.plots));
   IdentifyResult idr;
   const StageResult id = RunStage("identify", cmd, out + "/identify/stdout.txt",
-                                  [&](std::ostream& o) { return RunIdentify(ia, o, &idr); });
+                                  [&](std::ostream& o) { return RunIdentify(ia, o, &idr); }, paths);
   if (id.exit_code != 0) {
     std::fprintf(stderr, "trms pipeline: identification failed (exit %d): stopping\n", id.exit_code);
     return id.exit_code == 1 ? kExitFailed : kExitError;
@@ -213,7 +220,7 @@ int RunPipeline(const PipelineArgs& a) {
          (ta.plots.empty() ? "" : " --plots " + Quote(ta.plots));
   TuningResult tur;
   const StageResult tu = RunStage("tune", cmd, out + "/tune/stdout.txt",
-                                  [&](std::ostream& o) { return RunTune(ta, o, &tur); });
+                                  [&](std::ostream& o) { return RunTune(ta, o, &tur); }, paths);
   if (tu.exit_code != 0) {
     std::fprintf(stderr, "trms pipeline: tuning failed (exit %d): stopping\n", tu.exit_code);
     return kExitError;
@@ -244,7 +251,7 @@ int RunPipeline(const PipelineArgs& a) {
   // The validate stage swaps its own --out folder in: its log is moved into it after.
   ValidationReport var;
   const StageResult va = RunStage("validate", cmd, out + "/.validate_stdout.txt",
-                                  [&](std::ostream& o) { return RunValidate(va_args, o, &var); });
+                                  [&](std::ostream& o) { return RunValidate(va_args, o, &var); }, paths);
   {
     std::error_code ec;
     fs::rename(out + "/.validate_stdout.txt", out + "/validate/stdout.txt", ec);

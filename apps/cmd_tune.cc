@@ -150,6 +150,8 @@ int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
   TuningOptions resolved = o;
   resolved.bounds.Resolve(start);
   std::string why;
+  // The bounds come from the start file's tuning: section (and the flags).
+  if (!resolved.bounds.IsValid(&why)) throw InputError(a.controller + ": tuning: " + why);
   if (!resolved.IsValid(&why)) throw InputError(why);
   const std::vector<Parameters> plants = TuningPlants(resolved);
   const CandidateFunction cost = [&](const Eigen::VectorXd& z) {

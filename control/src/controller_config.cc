@@ -246,8 +246,9 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   const std::string bad = FirstInvalid(c, &why);
   if (!bad.empty()) throw InputError(YamlWhere(path, root[bad]) + ": " + why);
   // Exactly symmetric from here on (the check allowed 1e-12 relative).
-  c.Q = 0.5 * (c.Q + c.Q.transpose()).eval();
-  c.R = 0.5 * (c.R + c.R.transpose()).eval();
+  // Halves first: (R + R')/2 overflows for entries above 9e307.
+  c.Q = (0.5 * c.Q + 0.5 * c.Q.transpose()).eval();
+  c.R = (0.5 * c.R + 0.5 * c.R.transpose()).eval();
   return c;
 }
 

@@ -48,19 +48,28 @@ bool TuningBounds::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  for (int i = 0; i < kNx; ++i) {
-    if (!(log10_q_lower[i] < log10_q_upper[i])) {
-      return fail("tuning bounds: Q[" + std::to_string(i) + "]: lower " +
-                  FormatDouble(std::pow(10, log10_q_lower[i])) + " is not below upper " +
-                  FormatDouble(std::pow(10, log10_q_upper[i])));
+  // Q and R are searched on a log scale; a range reaching beyond double's
+  // (e.g. the default 3 decades around an R of 1e308) is named as such,
+  // never as "inf is not below inf".
+  auto check = [&](const char* name, int i, double lo, double hi) {
+    const std::string what = std::string("tuning bounds: ") + name + "[" + std::to_string(i) + "]";
+    if (!(std::abs(lo) <= 300 && std::abs(hi) <= 300)) {
+      return fail(what + ": the range [1e" + FormatDouble(std::round(lo * 1e3) / 1e3) + ", 1e" +
+                  FormatDouble(std::round(hi * 1e3) / 1e3) +
+                  "] leaves [1e-300, 1e300] (without a `tuning:` entry it is 3 decades either side "
+                  "of the start's value)");
     }
+    if (!(lo < hi)) {
+      return fail(what + ": lower " + FormatDouble(std::pow(10, lo)) + " is not below upper " +
+                  FormatDouble(std::pow(10, hi)));
+    }
+    return true;
+  };
+  for (int i = 0; i < kNx; ++i) {
+    if (!check("Q", i, log10_q_lower[i], log10_q_upper[i])) return false;
   }
   for (int i = 0; i < kNu; ++i) {
-    if (!(log10_r_lower[i] < log10_r_upper[i])) {
-      return fail("tuning bounds: R[" + std::to_string(i) + "]: lower " +
-                  FormatDouble(std::pow(10, log10_r_lower[i])) + " is not below upper " +
-                  FormatDouble(std::pow(10, log10_r_upper[i])));
-    }
+    if (!check("R", i, log10_r_lower[i], log10_r_upper[i])) return false;
   }
   if (!(0 < mu_lower && mu_lower < mu_upper && mu_upper < 1)) {
     return fail("tuning bounds: mu: need 0 < lower < upper < 1, got [" + FormatDouble(mu_lower) +

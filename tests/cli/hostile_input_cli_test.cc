@@ -540,6 +540,26 @@ TEST(Messages, SecondYamlDocumentIsRejected) {
   EXPECT_THAT(s.err, HasSubstr("a second YAML document"));
 }
 
+// R = 1e308 is a valid weight, but the default tuning range (3 decades on a
+// log scale) leaves double's range: named as such, not "inf is not below inf".
+TEST(Messages, TuningRangeBeyondDoubleIsNamed) {
+  TempDir dir;
+  const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
+  std::string text = Slurp(kController);
+  text.replace(text.find("R:           [10, 10]"), 21, "R: [1e308, 1e308]");
+  const std::string c = dir.Write("huge.yaml", text);
+  for (const std::string& cmd : {"validate --out " + dir.File("o") + " --no-plots --quiet",
+                                 "tune --budget 10 --quiet --out " + dir.File("t.yaml")}) {
+    const auto r = RunTrms(cmd + " --model " + kModel + " --controller " + c + " --scenario " + a,
+                           dir);
+    EXPECT_EQ(r.exit_code, 2) << cmd << r.err;
+    EXPECT_THAT(r.err, HasSubstr("huge.yaml")) << cmd;
+    EXPECT_THAT(r.err, HasSubstr("R[0]: the range [1e305, 1e311] leaves [1e-300, 1e300]")) << cmd;
+    EXPECT_THAT(r.err, ::testing::Not(HasSubstr("inf"))) << cmd;
+  }
+  EXPECT_FALSE(fs::exists(dir.File("t.yaml")));
+}
+
 TEST(Messages, ValidateChecksTheTuningSectionAsTuneDoes) {
   TempDir dir;
   const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));

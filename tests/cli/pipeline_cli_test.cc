@@ -57,8 +57,9 @@ TEST(PipelineCli, IdentifyTuneValidateAndOneSummary) {
   EXPECT_EQ(v["scenarios"]["short"]["rh_lqr"]["monte_carlo"]["runs"].get<int>(), 2);
   EXPECT_TRUE(fs::exists(dir.File("out/validate/stdout.txt")));
   EXPECT_THAT(r.out, HasSubstr("trms pipeline: " + dir.File("out")));
-  // The reports name the folder the user asked for, never the staging folder
-  // the run wrote into before it was swapped in.
+  // The reports and the stage logs on stderr name the folder the user asked
+  // for, never the staging folder the run wrote into before it was swapped in.
+  EXPECT_EQ(r.err.find(".tmp-"), std::string::npos) << r.err;
   for (const auto& e : fs::recursive_directory_iterator(dir.File("out"))) {
     if (!e.is_regular_file() || e.path().extension() == ".png") continue;
     EXPECT_EQ(Slurp(e.path().string()).find(".tmp-"), std::string::npos) << e.path();
