@@ -3,25 +3,59 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <sstream>
+
+#include <yaml-cpp/eventhandler.h>
 
 #include "trms/errors.h"
 #include "trms/io.h"
 
 namespace trms {
 
+namespace {
+// Counts documents and remembers where the last one starts; ignores the rest.
+struct DocumentCounter : YAML::EventHandler {
+  int documents = 0;
+  YAML::Mark last_start;
+  void OnDocumentStart(const YAML::Mark& m) override {
+    ++documents;
+    last_start = m;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+}  // namespace
+
 YAML::Node LoadYamlFile(const std::string& path) {
   const std::string text = ReadFile(path);
   CheckNestingDepth(text, path, /*yaml=*/true);
   YAML::Node root;
   try {
+    root = YAML::Load(text);
     // One document: a second one after '---' would be silently ignored.
-    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
-    if (docs.size() > 1) {
-      const YAML::Mark m = docs[1].Mark();
-      throw InputError(path + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : std::string()) +
-                       ": a second YAML document (after '---'): one document per file");
+    // Not YAML::LoadAll: on a stray flow terminator (",1]") yaml-cpp 0.7's
+    // parser reports empty documents without end (found by fuzzing), so at
+    // most two documents are asked for.
+    if (root && !root.IsNull()) {
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      DocumentCounter counter;
+      for (int i = 0; i < 2 && parser.HandleNextDocument(counter); ++i) {
+      }
+      if (counter.documents > 1) {
+        const YAML::Mark& m = counter.last_start;
+        throw InputError(path + (m.line >= 0 ? ":" + std::to_string(m.line + 1) : std::string()) +
+                         ": a second YAML document (after '---'): one document per file");
+      }
     }
-    if (!docs.empty()) root = docs[0];
   } catch (const YAML::Exception& e) {
     throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " +
                      Printable(e.msg));

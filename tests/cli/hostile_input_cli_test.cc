@@ -560,6 +560,21 @@ TEST(Messages, TuningRangeBeyondDoubleIsNamed) {
   EXPECT_FALSE(fs::exists(dir.File("t.yaml")));
 }
 
+// yaml-cpp's LoadAll never ends on a stray flow terminator (fuzzing found
+// ",1,0,0,0,0],[0,0,1# T\""): every YAML reader must reject it at once.
+TEST(Messages, StrayFlowTerminatorInYamlIsRejectedWithoutHanging) {
+  TempDir dir;
+  const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
+  const std::string c = dir.Write("stray.yaml", ",1]");
+  const auto r = RunTrms("--version >/dev/null; timeout 20 " + std::string(TRMS_BINARY) +
+                             " validate --model " + kModel +
+                             " --controller " + c + " --scenario " + a + " --out " +
+                             dir.File("o") + " --no-plots --quiet 2>&1; echo rc=$?",
+                         dir);
+  EXPECT_THAT(r.out, HasSubstr("rc=2")) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("stray.yaml: empty file"));
+}
+
 TEST(Messages, ValidateChecksTheTuningSectionAsTuneDoes) {
   TempDir dir;
   const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
