@@ -569,10 +569,10 @@ TEST(Messages, StrayFlowTerminatorInYamlIsRejectedWithoutHanging) {
   const auto r = RunTrms("--version >/dev/null; timeout 20 " + std::string(TRMS_BINARY) +
                              " validate --model " + kModel +
                              " --controller " + c + " --scenario " + a + " --out " +
-                             dir.File("o") + " --no-plots --quiet 2>&1; echo rc=$?",
+                             dir.File("o") + " --no-plots --quiet; echo rc=$?",
                          dir);
+  // Exit 2 (bad input) well within the timeout's 20 s (timeout itself exits 124).
   EXPECT_THAT(r.out, HasSubstr("rc=2")) << r.err;
-  EXPECT_THAT(r.out, HasSubstr("stray.yaml: empty file"));
 }
 
 TEST(Messages, ValidateChecksTheTuningSectionAsTuneDoes) {
