@@ -31,7 +31,6 @@ bool DimensionsOk(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eige
   return false;
 }
 
-using DynamicWorkspace = Workspace<kDyn, kDyn>;
 
 CareResult MakeResult(const DynamicWorkspace& ws, const Outcome& o) {
   CareResult r;

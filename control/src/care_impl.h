@@ -451,6 +451,30 @@ void Refine(Ws& ws, const CareOptions& options) {
 }
 
 // ---------------------------------------------------------------------------
+// The stabilising check by the eigenvalues of Ac = A - BK (fills
+// ws.closed_loop), for when the Lyapunov certificate of Finish does not apply.
+template <class Ws>
+Outcome CheckClosedLoopEigenvalues(Ws& ws) {
+  ws.eig.compute(ws.Ac, /*computeEigenvectors=*/false);
+  if (ws.eig.info() != Eigen::Success) {
+    return Fail(CareStatus::kNumericalFailure, "the closed-loop eigenvalues did not converge");
+  }
+  ws.closed_loop = ws.eig.eigenvalues();
+  const double max_real = ws.closed_loop.real().maxCoeff();
+  // Eigenvalues carry an error of about eps ||Ac|| (more when ill
+  // conditioned); an uncontrollable mode on the imaginary axis comes out
+  // with Re ~ +-1e-16 ||Ac|| and must not pass as stable. (n is left out of
+  // the margin: CAREX 20 has ||Ac|| ~ 6e11 and a stable mode at -0.016.)
+  const double margin = 10.0 * kEps * ws.Ac.norm();
+  if (!(max_real < -margin)) {
+    return Fail(CareStatus::kNoStabilizingSolution,
+                "the solution is not stabilising: max Re eig(A - BK) = %.6g (needed < %.3g)",
+                max_real, -margin);
+  }
+  return Outcome();
+}
+
+// ---------------------------------------------------------------------------
 // Gain, residual and the stabilising check of a candidate ws.X.
 // want_eigenvalues: fill ws.closed_loop (the dynamic result reports them);
 // otherwise a Lyapunov certificate is tried first: X > 0 and
@@ -482,23 +506,8 @@ Outcome Finish(Ws& ws, const CareOptions& options, bool residual_known, bool wan
     }
   }
   if (!certified) {
-    ws.eig.compute(ws.Ac, /*computeEigenvectors=*/false);
-    if (ws.eig.info() != Eigen::Success) {
-      return Fail(CareStatus::kNumericalFailure,
-                  "the closed-loop eigenvalues did not converge");
-    }
-    ws.closed_loop = ws.eig.eigenvalues();
-    const double max_real = ws.closed_loop.real().maxCoeff();
-    // Eigenvalues carry an error of about eps ||Ac|| (more when ill
-    // conditioned); an uncontrollable mode on the imaginary axis comes out
-    // with Re ~ +-1e-16 ||Ac|| and must not pass as stable. (n is left out of
-    // the margin: CAREX 20 has ||Ac|| ~ 6e11 and a stable mode at -0.016.)
-    const double margin = 10.0 * kEps * ws.Ac.norm();
-    if (!(max_real < -margin)) {
-      return Fail(CareStatus::kNoStabilizingSolution,
-                  "the solution is not stabilising: max Re eig(A - BK) = %.6g (needed < %.3g)",
-                  max_real, -margin);
-    }
+    const Outcome o = CheckClosedLoopEigenvalues(ws);
+    if (!o.ok()) return o;
   }
   if (!(ws.residual <= options.max_relative_residual)) {
     return Fail(CareStatus::kNumericalFailure, "relative residual %.3g > %.3g", ws.residual,
@@ -545,6 +554,25 @@ Outcome Diagnose(Ws& ws, Outcome failure) {
   return failure;
 }
 
+
+
+// ---------------------------------------------------------------------------
+// The cold stages (input checks, the Schur path, the eigenvalue check, the
+// diagnosis) are compiled once per workspace in units of their own,
+// care_stage_{schur,eigen}_{fixed,dynamic}.cc: the Eigen eigen-solvers and
+// complex SVDs they instantiate made one unit holding the whole solver take
+// over a minute and 1.5 GB of compiler memory; split, the units build in
+// parallel. The hot Newton path stays inline in care_fixed.cc.
+using FixedWorkspace62 = Workspace<6, 2>;  // the controller's (care_fixed.cc)
+using DynamicWorkspace = Workspace<kDyn, kDyn>;  // the dynamic API's (care.cc)
+extern template Outcome Validate(FixedWorkspace62&, const CareOptions&);
+extern template Outcome Validate(DynamicWorkspace&, const CareOptions&);
+extern template Outcome CheckClosedLoopEigenvalues(FixedWorkspace62&);
+extern template Outcome CheckClosedLoopEigenvalues(DynamicWorkspace&);
+extern template Outcome SchurSolve(FixedWorkspace62&, const CareOptions&);
+extern template Outcome SchurSolve(DynamicWorkspace&, const CareOptions&);
+extern template Outcome Diagnose(FixedWorkspace62&, Outcome);
+extern template Outcome Diagnose(DynamicWorkspace&, Outcome);
 
 // ---------------------------------------------------------------------------
 // The one solve sequence of care.h, shared by the four entry points:

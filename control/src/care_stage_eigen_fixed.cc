@@ -1,0 +1,12 @@
+// The CARE solver's eigenvalue-based stages for the controller's fixed workspace: the stabilising check
+// by the closed-loop eigenvalues and the diagnosis of a failed solve (the PBH
+// stabilisability test, complex SVDs). Compiled here, once (see the note
+// above the declarations in care_impl.h).
+#include "care_impl.h"
+
+namespace trms {
+namespace care_detail {
+template Outcome CheckClosedLoopEigenvalues(FixedWorkspace62&);
+template Outcome Diagnose(FixedWorkspace62&, Outcome);
+}  // namespace care_detail
+}  // namespace trms
