@@ -95,6 +95,8 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
   o.x0_window_seconds = a.x0_window;
+  o.prediction_horizon_seconds = a.prediction_horizon;
+  o.residual.max_lag = a.residual_lags;
   std::string why;
   if (!o.IsValid(&why)) throw InputError("identify: " + why);
 
@@ -246,6 +248,14 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--x0-window", args->x0_window,
                   "Held-out logs: fit the initial state on this first part [s]")
+      ->capture_default_str();
+  sub->add_option("--prediction-horizon", args->prediction_horizon,
+                  "k-step validation: restart from the state estimated on the past S s every S s "
+                  "and predict S ahead (MATLAB's compare kstep) [s]")
+      ->capture_default_str();
+  sub->add_option("--residual-lags", args->residual_lags,
+                  "Residual tests (as MATLAB's resid): autocorrelation lags 1..N and "
+                  "cross-correlation lags -N..N with each input")
       ->capture_default_str();
   sub->add_option("--out", args->out, "Fitted parameters (YAML, schema of table1.yaml)")->required();
   sub->add_option("--report", args->report, "Report (JSON): estimates, std errors, covariance, ...");

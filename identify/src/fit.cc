@@ -1115,6 +1115,35 @@ void ResidualStatistics(const FitProblem& fp, const std::vector<double>& residua
   }
 }
 
+// The per-sample output errors y - y_hat of every log on its fitted segments,
+// without the robust loss (each segment's functor evaluated in double).
+void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) {
+  for (size_t l = 0; l < fp.logs.size(); ++l) {
+    res->logs[l].residuals.assign(fp.logs[l].log->size(), StateVector::Zero());
+  }
+  std::vector<double> r;
+  for (size_t b = 0; b < fp.residual_ids.size(); ++b) {
+    const int l = fp.residual_log[b];
+    const PreparedLog& pl = fp.logs[l];
+    const size_t j = static_cast<size_t>(fp.residual_segment[b]);
+    SegmentData d = MakeSegment(pl, j, o, res->scale, res->log_scale, fp.layout);
+    d.loss = LossType::kNone;
+    r.assign(static_cast<size_t>(d.NumResiduals()), 0.0);
+    const SegmentFunctor f(d);
+    std::vector<double> state(pl.states.begin() + static_cast<long>(kNx * j),
+                              pl.states.begin() + static_cast<long>(kNx * (j + 1)));
+    if (!f(state.data(), fp.theta.data(), r.data())) continue;
+    size_t row = 0;
+    for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
+      for (int c = 0; c < d.num_channels; ++c) {
+        const int ch = d.channels[c];
+        // r = (x - y) / sigma
+        res->logs[l].residuals[d.k_begin + static_cast<size_t>(k)](ch) = -r[row++] * pl.sigma[ch];
+      }
+    }
+  }
+}
+
 // What the identifiability analysis found: the flagged parameters and the
 // singular value below which a direction is null.
 struct Identifiability {
@@ -1383,6 +1412,7 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   }
   res.residual_variance = 2 * cost / static_cast<double>(res.dof);
   ResidualStatistics(fp, residuals, o, &res);
+  SampleResiduals(fp, o, &res);
   const Identifiability id = AnalyseIdentifiability(&jac, o, &res);
   if (res.status == FitStatus::kIterationLimit) {
     ExplainIterationLimit(&res);

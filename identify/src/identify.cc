@@ -20,6 +20,9 @@ bool IdentifyOptions::IsValid(std::string* why) const {
   if (max_auto_fix_rounds < 1) return fail("auto-fix rounds must be >= 1");
   if (!(x0_window_seconds > 0 && std::isfinite(x0_window_seconds)))
     return fail("x0 window must be > 0 s");
+  if (!residual.IsValid(why)) return false;
+  if (!(prediction_horizon_seconds > 0 && std::isfinite(prediction_horizon_seconds)))
+    return fail("`prediction_horizon` must be > 0 s");
   return simulator.IsValid(why);
 }
 
@@ -136,13 +139,42 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     v.x0_source = x0.ok ? buf : "first-row guess (x0 fit failed)";
     out.validation.push_back(std::move(v));
   }
-  for (const LogValidation& v : out.validation) {
-    if (!v.ok()) {
-      out.message = "the free-run simulation of the fitted model on " + v.name + " failed at t = " +
-                    FormatTime(v.simulation.outcome.t) + " s: " + v.simulation.outcome.message;
-      return out;
+  PredictionOptions po;
+  po.horizon_seconds = options.prediction_horizon_seconds;
+  po.substeps = options.fit.substeps;
+  po.noise_sigma = options.fit.noise_sigma;
+  po.simulator = options.simulator;
+  for (size_t l = 0; l < out.validation.size(); ++l) {
+    LogValidation& v = out.validation[l];
+    const Log& log = v.held_out ? validate[l - (options.validate_training ? train.size() : 0)].log
+                                : train[l].log;
+    v.prediction = PredictKStep(log, p, v.x0, channels, po);
+    if (v.divergence.diverged) {
+      out.warnings.push_back("the free run on " + v.name + " diverged at t = " +
+                             FormatTime(v.divergence.at_s) + " s (" + v.divergence.reason +
+                             "): no free-run fit %; judge the model by its k-step prediction");
+    }
+    if (!v.prediction.ok) {
+      out.warnings.push_back("the k-step prediction on " + v.name + " failed: " +
+                             v.prediction.message);
     }
   }
+  std::set<int> missed;
+  for (size_t l = 0; l < train.size() && l < out.fit.logs.size(); ++l) {
+    const LogEstimate& est = out.fit.logs[l];
+    if (est.residuals.size() != train[l].log.size()) continue;
+    LogResidualTests lt;
+    lt.name = train[l].name;
+    for (int c = 0; c < kNx; ++c) {
+      if (!est.channels[c]) continue;
+      std::vector<double> e(est.residuals.size());
+      for (size_t k = 0; k < e.size(); ++k) e[k] = est.residuals[k](c);
+      lt.channels.push_back(TestResiduals(c, e, train[l].log.u, options.residual));
+      if (!lt.channels.back().pass) missed.insert(c);
+    }
+    out.residual_tests.push_back(std::move(lt));
+  }
+  out.missed_channels.assign(missed.begin(), missed.end());
   out.ok = true;
   return out;
 }

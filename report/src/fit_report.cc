@@ -93,7 +93,36 @@ std::string FileStem(const std::string& name) {
   return s;
 }
 
+json CorrelationJson(const Correlation& c) {
+  json values = json::array();
+  for (double v : c.values) values.push_back(Num(v));
+  json j = {{"defined", c.defined}, {"lags", c.lags}};
+  j["values"] = c.defined ? values : json(nullptr);
+  j["max_abs"] = c.defined ? Num(c.max_abs) : json(nullptr);
+  j["max_lag"] = c.max_lag;
+  j["lags_outside"] = c.lags_outside;
+  j["pass"] = c.pass;
+  return j;
+}
+
+std::string ChannelList(const std::vector<int>& channels) {
+  std::string s;
+  for (int c : channels) s += std::string(s.empty() ? "" : ", ") + StateName(c);
+  return s;
+}
+
 }  // namespace
+
+std::string ResidualSummary(const IdentifyResult& r) {
+  if (r.residual_tests.empty()) return "no residual tests (the fit did not converge)";
+  if (r.missed_channels.empty()) {
+    return "residuals white and uncorrelated with the inputs on every fitted channel: the noise, "
+           "not the model structure, limits the fit";
+  }
+  return "the model misses " + ChannelList(r.missed_channels) +
+         ": their residuals are correlated (with themselves or the inputs) beyond the 99 % "
+         "simultaneous band; the model structure, not the noise, limits the fit there";
+}
 
 std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& options,
                                const std::vector<IdentifyLog>& train,
@@ -123,7 +152,8 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
-                  {"x0_window_seconds", options.x0_window_seconds}};
+                  {"x0_window_seconds", options.x0_window_seconds},
+                  {"prediction_horizon_seconds", options.prediction_horizon_seconds}};
 
   // Parameters.
   json params = json::object();
@@ -193,6 +223,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
 
   // Validation and per-log details.
   json fitp = json::object(), rmse = json::object(), logs = json::object();
+  json pfitp = json::object(), prmse = json::object(), free_run = json::object();
   auto add_log = [&](const IdentifyLog& l, bool held_out, const LogEstimate* est) {
     json lj;
     lj["role"] = held_out ? "validate" : "train";
@@ -220,14 +251,40 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
     if (v) {
       lj["x0"] = StateJson(v->x0);
       lj["x0_source"] = v->x0_source;
-      lj["simulation"] = v->ok() ? std::string("ok") : v->simulation.outcome.message;
-      json fj = json::object(), ej = json::object();
-      for (const ChannelScore& s : v->scores) {
-        fj[StateName(s.channel)] = Num(s.fit_percent);
-        ej[StateName(s.channel)] = Num(s.rmse);
+      lj["simulation"] = v->simulation.outcome.ok() ? std::string("ok") : v->simulation.outcome.message;
+      json fr = {{"diverged", v->divergence.diverged}};
+      if (v->divergence.diverged) {
+        fr["at_s"] = Num(v->divergence.at_s);
+        fr["reason"] = v->divergence.reason;
       }
-      fitp[l.name] = fj;
-      rmse[l.name] = ej;
+      free_run[l.name] = fr;
+      if (v->ok()) {
+        json fj = json::object(), ej = json::object();
+        for (const ChannelScore& s : v->scores) {
+          fj[StateName(s.channel)] = Num(s.fit_percent);
+          ej[StateName(s.channel)] = Num(s.rmse);
+        }
+        fitp[l.name] = fj;
+        rmse[l.name] = ej;
+      }
+      const KStepPrediction& kp = v->prediction;
+      json pj = {{"ok", kp.ok},
+                 {"horizon_seconds", Num(kp.horizon_seconds)},
+                 {"windows", kp.window_starts.size()},
+                 {"state_estimate", "x(t_w - S) fitted on the past window [t_w - S, t_w), "
+                                    "parameters fixed, then integrated to t_w; the first "
+                                    "window from " + v->x0_source}};
+      if (!kp.ok) pj["message"] = kp.message;
+      lj["prediction"] = pj;
+      if (kp.ok) {
+        json fj = json::object(), ej = json::object();
+        for (const ChannelScore& s : kp.scores) {
+          fj[StateName(s.channel)] = Num(s.fit_percent);
+          ej[StateName(s.channel)] = Num(s.rmse);
+        }
+        pfitp[l.name] = fj;
+        prmse[l.name] = ej;
+      }
     } else if (est) {
       lj["x0"] = StateJson(est->x0);
       lj["x0_source"] = "fit";
@@ -240,6 +297,31 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   for (const IdentifyLog& l : validate) add_log(l, true, nullptr);
   j["fit_percent"] = fitp;
   j["rmse"] = rmse;
+  j["free_run"] = free_run;
+  json rt = json::object();
+  for (const LogResidualTests& lt : r.residual_tests) {
+    json lj = json::object();
+    for (const ChannelResidualTest& t : lt.channels) {
+      json cross = json::object();
+      for (int u = 0; u < kNu; ++u) cross[InputName(u)] = CorrelationJson(t.cross[u]);
+      lj[StateName(t.channel)] = {{"samples", t.samples},
+                                  {"band", Num(t.band)},
+                                  {"band_simultaneous", Num(t.band_simultaneous)},
+                                  {"autocorrelation", CorrelationJson(t.autocorrelation)},
+                                  {"cross_correlation", cross},
+                                  {"pass", t.pass}};
+    }
+    rt[lt.name] = lj;
+  }
+  j["residual_tests"] = rt;
+  std::vector<std::string> missed;
+  for (int c : r.missed_channels) missed.push_back(StateName(c));
+  j["residual_summary"] = {{"missed_channels", missed},
+                           {"max_lag", options.residual.max_lag},
+                           {"residuals", "y - y_hat of the converged fit on the training logs"},
+                           {"message", ResidualSummary(r)}};
+  j["prediction_fit_percent"] = pfitp;
+  j["prediction_rmse"] = prmse;
   j["logs"] = logs;
 
   json rounds = json::array();
@@ -335,19 +417,46 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
     }
   }
   if (!r.validation.empty()) {
-    out << "\nvalidation (free-run CVODE simulation): fit % = 100 (1 - |y - y_sim| / |y - mean y|)\n";
+    out << "\nvalidation: fit % = 100 (1 - |y - y_sim| / |y - mean y|); free run (CVODE from x0) and "
+        << Fmt("%g", options.prediction_horizon_seconds)
+        << " s prediction (restarted every " << Fmt("%g", options.prediction_horizon_seconds)
+        << " s from the state fitted on the past window)\n";
     for (const LogValidation& v : r.validation) {
-      out << "  " << v.name << (v.held_out ? " (held out)" : " (training)") << ":";
-      if (!v.ok()) {
-        out << " simulation failed: " << v.simulation.outcome.message << "\n";
-        continue;
+      out << "  " << v.name << (v.held_out ? " (held out)" : " (training)") << "\n    free run:";
+      if (v.divergence.diverged) {
+        out << " DIVERGED at t = " << Fmt("%.3f", v.divergence.at_s) << " s ("
+            << v.divergence.reason << ")";
+      } else {
+        for (const ChannelScore& s : v.scores) {
+          out << " " << StateName(s.channel) << " "
+              << (std::isfinite(s.fit_percent) ? Fmt("%.2f%%", s.fit_percent) : "n/a");
+        }
       }
-      for (const ChannelScore& s : v.scores) {
-        out << " " << StateName(s.channel) << " "
-            << (std::isfinite(s.fit_percent) ? Fmt("%.2f%%", s.fit_percent) : "n/a");
+      out << "\n    " << Fmt("%g", v.prediction.horizon_seconds) << " s prediction:";
+      if (!v.prediction.ok) {
+        out << " failed: " << v.prediction.message;
+      } else {
+        for (const ChannelScore& s : v.prediction.scores) {
+          out << " " << StateName(s.channel) << " "
+              << (std::isfinite(s.fit_percent) ? Fmt("%.2f%%", s.fit_percent) : "n/a");
+        }
       }
       out << "\n";
     }
+  }
+  if (!r.residual_tests.empty()) {
+    out << "\nresidual tests (fit residuals, lags 1.." << options.residual.max_lag
+        << ", 99 % simultaneous band):";
+    for (const LogResidualTests& lt : r.residual_tests) {
+      out << "\n  " << lt.name << ":";
+      for (const ChannelResidualTest& t : lt.channels) {
+        double worst = t.autocorrelation.max_abs;
+        for (const Correlation& c : t.cross) worst = std::max(worst, c.max_abs);
+        out << " " << StateName(t.channel) << " " << (t.pass ? "ok" : "FAIL") << " ("
+            << Fmt("%.3f", worst) << "/" << Fmt("%.3f", t.band_simultaneous) << ")";
+      }
+    }
+    out << "\n" << ResidualSummary(r) << "\n";
   }
   if (!r.warnings.empty()) {
     out << "\nwarnings:\n";
@@ -364,43 +473,86 @@ std::vector<std::string> WriteIdentifyPlots(const IdentifyResult& r,
   std::vector<std::string> pngs;
   auto plot = [&](const IdentifyLog& l) {
     const LogValidation* v = FindValidation(r, l.name);
-    if (!v || !v->ok()) return;
+    if (!v) return;
+    const KStepPrediction& kp = v->prediction;
+    // The channels scored by either comparison.
+    std::vector<int> channels;
+    for (int c = 0; c < kNx; ++c) {
+      bool scored = false;
+      for (const ChannelScore& s : v->scores) scored = scored || s.channel == c;
+      for (const ChannelScore& s : kp.scores) scored = scored || s.channel == c;
+      if (scored) channels.push_back(c);
+    }
+    if (channels.empty()) return;
+    auto score_of = [](const std::vector<ChannelScore>& scores, int c) {
+      for (const ChannelScore& s : scores) {
+        if (s.channel == c) return s.fit_percent;
+      }
+      return std::nan("");
+    };
     const std::string stem = dir + "/" + FileStem(l.name) + "_fit";
     const std::string csv = stem + ".csv";
     std::ostringstream data;
     data << "t,tau_m,tau_t";
-    for (const ChannelScore& s : v->scores) {
-      data << "," << StateName(s.channel) << "," << StateName(s.channel) << "_sim";
+    for (int c : channels) {
+      data << "," << StateName(c) << "," << StateName(c) << "_sim," << StateName(c) << "_pred";
     }
     data << "\n";
+    // The free run up to its divergence (empty fields after: gnuplot's missing data).
+    size_t free_end = v->simulation.x.size();
+    if (v->divergence.diverged) {
+      free_end = 0;
+      while (free_end < v->simulation.x.size() && l.log.t[free_end] < v->divergence.at_s) ++free_end;
+    }
     char buf[64];
     for (size_t k = 0; k < l.log.size(); ++k) {
       std::snprintf(buf, sizeof buf, "%.10g,%.8e,%.8e", l.log.t[k], l.log.u[k](0), l.log.u[k](1));
       data << buf;
-      for (const ChannelScore& s : v->scores) {
-        std::snprintf(buf, sizeof buf, ",%.10e,%.10e", l.log.x[k](s.channel),
-                      v->simulation.x[k](s.channel));
+      for (int c : channels) {
+        std::snprintf(buf, sizeof buf, ",%.10e", l.log.x[k](c));
         data << buf;
+        if (k < free_end) {
+          std::snprintf(buf, sizeof buf, ",%.10e", v->simulation.x[k](c));
+          data << buf;
+        } else {
+          data << ",";
+        }
+        if (kp.ok) {
+          std::snprintf(buf, sizeof buf, ",%.10e", kp.x[k](c));
+          data << buf;
+        } else {
+          data << ",";
+        }
       }
       data << "\n";
     }
     WriteFileAtomically(csv, data.str());
     Figure fig;
     fig.title = "trms identify: " + l.name + (v->held_out ? " (held out)" : " (training)") +
-                ", measured vs free-run simulation of the fitted model";
+                ", measured vs free run and " + Fmt("%g", kp.horizon_seconds) +
+                " s prediction of the fitted model";
     int col = 4;
-    for (const ChannelScore& s : v->scores) {
+    auto pct = [](double f) { return std::isfinite(f) ? Fmt("%.1f%%", f) : std::string("n/a"); };
+    for (int c : channels) {
       PlotPanel panel;
-      panel.ylabel = std::string(StateName(s.channel)) + " [" + StateUnit(s.channel) + "]";
+      panel.ylabel = std::string(StateName(c)) + " [" + StateUnit(c) + "]";
       panel.lines.push_back(Line(csv, 1, col, "measured", "lines lc rgb 'gray50'"));
-      panel.lines.push_back(Line(csv, 1, col + 1,
-                             "simulated (fit " +
-                                 (std::isfinite(s.fit_percent) ? Fmt("%.1f%%", s.fit_percent)
-                                                               : std::string("n/a")) +
-                                 ")",
-                             "lines lw 2 lc rgb 'red'"));
+      if (free_end > 0) {
+        panel.lines.push_back(
+            Line(csv, 1, col + 1,
+                 v->divergence.diverged
+                     ? "free run (diverged at " + Fmt("%.2f", v->divergence.at_s) + " s)"
+                     : "free run (fit " + pct(score_of(v->scores, c)) + ")",
+                 "lines lw 1 lc rgb 'red'"));
+      }
+      if (kp.ok) {
+        panel.lines.push_back(Line(csv, 1, col + 2,
+                                   Fmt("%g", kp.horizon_seconds) + " s prediction (fit " +
+                                       pct(score_of(kp.scores, c)) + ")",
+                                   "lines lw 2 lc rgb 'blue'"));
+      }
       fig.panels.push_back(panel);
-      col += 2;
+      col += 3;
     }
     PlotPanel inputs;
     inputs.ylabel = "torque [N m]";
@@ -413,6 +565,64 @@ std::vector<std::string> WriteIdentifyPlots(const IdentifyResult& r,
   };
   for (const IdentifyLog& l : train) plot(l);
   for (const IdentifyLog& l : validate) plot(l);
+  // Residual tests: per training log, per channel the autocorrelation and the
+  // cross-correlations with the inputs against the 99 % bands.
+  for (const LogResidualTests& lt : r.residual_tests) {
+    if (lt.channels.empty()) continue;
+    const int M = static_cast<int>(lt.channels.front().autocorrelation.lags.size()) - 1;
+    if (M < 1) continue;
+    const std::string stem = dir + "/" + FileStem(lt.name) + "_resid";
+    const std::string csv = stem + ".csv";
+    std::ostringstream data;
+    data << "lag";
+    for (const ChannelResidualTest& t : lt.channels) {
+      const std::string ch = StateName(t.channel);
+      data << "," << ch << "_auto," << ch << "_x_tau_m," << ch << "_x_tau_t";
+    }
+    data << "\n";
+    char buf[64];
+    for (int lag = -M; lag <= M; ++lag) {
+      data << lag;
+      for (const ChannelResidualTest& t : lt.channels) {
+        const Correlation& a = t.autocorrelation;
+        if (lag >= 0 && a.defined && lag < static_cast<int>(a.values.size())) {
+          std::snprintf(buf, sizeof buf, ",%.8e", a.values[lag]);
+          data << buf;
+        } else {
+          data << ",";
+        }
+        for (const Correlation& c : t.cross) {
+          const int i = lag + M;
+          if (c.defined && i < static_cast<int>(c.values.size())) {
+            std::snprintf(buf, sizeof buf, ",%.8e", c.values[i]);
+            data << buf;
+          } else {
+            data << ",";
+          }
+        }
+      }
+      data << "\n";
+    }
+    WriteFileAtomically(csv, data.str());
+    Figure fig;
+    fig.title = "trms identify: residual tests on " + lt.name +
+                " (fit residuals; gray: 99 % bands, per lag inside, simultaneous outside)";
+    fig.xlabel = "lag [samples]";
+    int col = 2;
+    for (const ChannelResidualTest& t : lt.channels) {
+      PlotPanel panel;
+      panel.ylabel = std::string(StateName(t.channel)) + (t.pass ? " (pass)" : " (FAIL)");
+      panel.lines.push_back(Line(csv, 1, col, "autocorrelation", "linespoints pt 7 ps 0.5"));
+      panel.lines.push_back(Line(csv, 1, col + 1, "x tau_m", "lines"));
+      panel.lines.push_back(Line(csv, 1, col + 2, "x tau_t", "lines"));
+      panel.hlines = {t.band, -t.band, t.band_simultaneous, -t.band_simultaneous};
+      fig.panels.push_back(panel);
+      col += 3;
+    }
+    const std::string png = stem + ".png";
+    RenderFigure(fig, png);
+    pngs.push_back(png);
+  }
   return pngs;
 }
 

@@ -1,6 +1,7 @@
 // `trms identify` as a user runs it: the success path writes FIT.yaml,
 // REPORT.json (with the keys issue 3 fixes) and the plots; bad input exits
 // non-zero and leaves no output that looks like a fit.
+#include <cmath>
 #include <filesystem>
 
 #include <gmock/gmock.h>
@@ -56,7 +57,8 @@ TEST_F(IdentifyCli, HelpListsTheFlags) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--params", "--log", "--validate", "--free", "--fix", "--segment",
                            "--threads", "--out", "--report", "--plots", "--substeps", "--loss",
-                           "--max-iterations", "--auto-fix", "--noise", "--bound"}) {
+                           "--max-iterations", "--auto-fix", "--noise", "--bound",
+                           "--prediction-horizon", "--residual-lags"}) {
     EXPECT_THAT(r.out, HasSubstr(flag));
   }
 }
@@ -111,6 +113,31 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
     }
   }
   EXPECT_GT(j.at("fit_percent").at("held.csv").at("alpha_v").get<double>(), 90.0);
+  // The 1 s prediction beside the free run, keyed the same way; stable
+  // open-loop logs: no free run diverges.
+  EXPECT_DOUBLE_EQ(j.at("options").at("prediction_horizon_seconds").get<double>(), 1.0);
+  for (const char* log : {"tiny.csv", "held.csv"}) {
+    EXPECT_FALSE(j.at("free_run").at(log).at("diverged").get<bool>()) << log;
+    EXPECT_TRUE(j.at("logs").at(log).at("prediction").at("ok").get<bool>()) << log;
+    EXPECT_EQ(j.at("logs").at(log).at("prediction").at("windows").get<int>(), 8) << log;
+    for (const char* ch : {"alpha_v", "alpha_h", "omega_m"}) {
+      EXPECT_TRUE(j.at("prediction_fit_percent").at(log).at(ch).is_number()) << log << " " << ch;
+      EXPECT_TRUE(j.at("prediction_rmse").at(log).at(ch).is_number()) << log << " " << ch;
+    }
+  }
+  EXPECT_GT(j.at("prediction_fit_percent").at("held.csv").at("alpha_v").get<double>(), 95.0);
+  // Residual tests on the training log, every fitted channel.
+  const auto& rt = j.at("residual_tests").at("tiny.csv");
+  EXPECT_EQ(rt.size(), 6u);
+  const auto& av = rt.at("alpha_v");
+  EXPECT_EQ(av.at("autocorrelation").at("lags").size(), 26u);
+  EXPECT_EQ(av.at("cross_correlation").at("tau_m").at("lags").size(), 51u);
+  EXPECT_TRUE(av.at("pass").is_boolean());
+  EXPECT_NEAR(av.at("band").get<double>() * std::sqrt(av.at("samples").get<double>()), 2.5758,
+              1e-3);
+  EXPECT_TRUE(j.at("residual_summary").at("missed_channels").is_array());
+  EXPECT_THAT(r.out, HasSubstr("1 s prediction:"));
+  EXPECT_THAT(r.out, HasSubstr("residual tests"));
   const auto& solver = j.at("solver");
   EXPECT_GT(solver.at("iterations").get<int>(), 0);
   EXPECT_EQ(solver.at("termination"), "CONVERGENCE");
@@ -122,6 +149,8 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
   if (GnuplotAvailable()) {
     EXPECT_TRUE(fs::exists(plots + "/tiny_fit.png"));
     EXPECT_TRUE(fs::exists(plots + "/held_fit.png"));
+    EXPECT_TRUE(fs::exists(plots + "/tiny_resid.png"));
+    EXPECT_THAT(Slurp(plots + "/held_fit.csv"), HasSubstr("alpha_v_pred"));
   }
 }
 
@@ -179,6 +208,8 @@ TEST_F(IdentifyCli, BadInputExitsTwoAndWritesNothing) {
       {"--log " + constant, "no state column"},
       {"--log " + log_ + " --noise omega_q=1", "unknown state column"},
       {"--log " + log_ + " --loss tukey", "unknown loss"},
+      {"--log " + log_ + " --prediction-horizon 0", "--prediction-horizon"},
+      {"--log " + log_ + " --residual-lags 0", "--residual-lags"},
   };
   for (const auto& c : cases) {
     const auto r = Run(c.args);

@@ -206,6 +206,10 @@ struct LogEstimate {
   StateVector x0 = StateVector::Zero();       // = segment_states[0]
   double max_continuity_defect = 0;           // max |x_end - s_next| / sigma_i (noise units)
   std::array<double, kNx> residual_rms{};     // RMS measurement residual [unit]
+  // y - y_hat at every sample of the log on the fitted segments (no robust
+  // loss applied) [unit]; 0 in the channels not in the residuals. Filled for
+  // a fit that got to the analysis (the residual tests, residual_analysis.h).
+  std::vector<StateVector> residuals;
 };
 
 struct CovarianceInfo {

@@ -13,12 +13,23 @@
 //    fixed: a least-squares fit of x0 alone on its first x0_window_seconds
 //    (EstimateInitialState in fit.h). The free run then uses no other
 //    measurement of that log.
+//  * Every log also gets the k-step prediction (validation.h) with the
+//    horizon prediction_horizon_seconds. A free run that diverges (validation.h
+//    defines when) is reported as diverged, with the time, and scored by its
+//    k-step prediction only: with an open-loop-unstable beam logged in closed
+//    loop a free run diverges even for the true model. Neither makes the
+//    identification fail.
+//  * Residual tests (residual_analysis.h) on every training log, of the
+//    output errors y - y_hat of the converged fit (the fitted segments, the
+//    output-error residuals the fit minimised): missed_channels lists the
+//    channels that fail on some log (the model misses their dynamics).
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "trms/fit.h"
+#include "trms/residual_analysis.h"
 #include "trms/validation.h"
 
 namespace trms {
@@ -40,6 +51,8 @@ struct IdentifyOptions {
   bool auto_fix = false;
   int max_auto_fix_rounds = 3;
   double x0_window_seconds = 2.0;  // held-out logs: x0 fitted on this first part [s]
+  double prediction_horizon_seconds = 1.0;  // k-step prediction: restart every S s
+  ResidualTestOptions residual;
   bool validate_training = true;   // free-run scores on the training logs
   // The free runs. rtol 1e-7 keeps the integration error (~1e-7 relative)
   // far below any noise level while halving CVODE's work against 1e-8.
@@ -55,14 +68,21 @@ struct FitRound {
   std::vector<int> fixed_after;     // parameters --auto-fix fixed after this round
 };
 
+struct LogResidualTests {
+  std::string name;
+  std::vector<ChannelResidualTest> channels;  // the log's fitted channels
+};
+
 struct IdentifyResult {
-  bool ok = false;         // converged, valid, and every free run succeeded
+  bool ok = false;         // converged and valid (a diverged free run is reported, not a failure)
   std::string message;     // why not ok
   Parameters initial;      // the user's start (INIT.yaml)
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
   std::vector<int> auto_fixed;  // parameters fixed by --auto-fix (at their start value)
   std::vector<LogValidation> validation;  // training logs first, then held-out ones
+  std::vector<LogResidualTests> residual_tests;  // training logs (converged fit)
+  std::vector<int> missed_channels;  // channels failing a residual test on some log
   std::vector<std::string> warnings;      // the fit's and the validation's
 };
 

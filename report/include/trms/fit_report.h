@@ -21,6 +21,12 @@
 //                           noise_sigma.<channel> {value, estimated}, x0,
 //                           x0_source, segments, max_continuity_defect,
 //                           residual_rms.<channel>, simulation}
+//   residual_tests.<log>.<channel>   training logs: {samples, band (99 % per
+//                          lag, 2.58/sqrt N), band_simultaneous (the verdict's),
+//                          autocorrelation {defined, lags, values, max_abs,
+//                          max_lag, lags_outside, pass}, cross_correlation.<input>
+//                          {same}, pass} (residual_analysis.h)
+//   residual_summary       {missed_channels, max_lag, residuals, message}
 //   solver                 {iterations, termination, message, seconds,
 //                           initial_cost, final_cost, rounds, linear_solver,
 //                           residuals, parameters}
@@ -50,11 +56,16 @@ std::string IdentifyReportJson(const IdentifyResult& result, const IdentifyOptio
 // The human summary (stdout): parameter table with standard errors and
 // intervals (unidentifiable ones marked "not determined", no interval),
 // near-null directions with the suggestion, validation table, warnings.
+// The residual tests' one-line verdict: which channels the model misses.
+std::string ResidualSummary(const IdentifyResult& result);
+
 std::string IdentifyReportText(const IdentifyResult& result, const IdentifyOptions& options);
 
-// Per log (training and held-out): <dir>/<log>_fit.csv (t, measured and
-// simulated channels, inputs) and <dir>/<log>_fit.png, one panel per measured
-// channel (measured vs simulated) and one for the inputs. Returns the PNG
+// Per log (training and held-out): <dir>/<log>_fit.csv (t, inputs, and per
+// scored channel the measurement, the free run <ch>_sim (empty after a
+// divergence) and the k-step prediction <ch>_pred) and <dir>/<log>_fit.png,
+// one panel per channel (measured vs free run vs prediction) and one for the
+// inputs. Returns the PNG
 // paths. Throws InputError when gnuplot fails.
 std::vector<std::string> WriteIdentifyPlots(const IdentifyResult& result,
                                             const std::vector<IdentifyLog>& train,
