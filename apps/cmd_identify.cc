@@ -66,6 +66,33 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
   }
 }
 
+// "--quantization alpha_v=0.00307[,alpha_h=0.00307...]": the quantisation
+// step per channel [unit] (each must be in a log).
+void ParseQuantization(const std::vector<std::string>& items, std::array<double, kNx>* q) {
+  for (const std::string& item : items) {
+    size_t pos = 0;
+    while (pos <= item.size()) {
+      const size_t comma = item.find(',', pos);
+      const std::string field =
+          item.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+      const size_t eq = field.find('=');
+      if (eq == std::string::npos) {
+        throw InputError("--quantization: '" + field + "' is not CHANNEL=STEP");
+      }
+      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq), "quantization");
+      const std::vector<double> v = ParseNumberList("--quantization " + field, field.substr(eq + 1));
+      if (v.size() != 1 || !(v[0] > 0)) {
+        throw InputError("--quantization " + field + ": STEP must be > 0");
+      }
+      for (int c = 0; c < kNx; ++c) {
+        if (ch[c]) (*q)[c] = v[0];
+      }
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
+    }
+  }
+}
+
 }  // namespace
 
 int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result_out) {
@@ -88,6 +115,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.fit.identifiability_threshold = a.threshold;
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
+  ParseQuantization(a.quantization, &o.fit.quantization);
   if (!a.channels.empty()) {
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
@@ -237,6 +265,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--noise", args->noise,
                   "Noise level: SIGMA (x (1,1,10,10,100,100) on angles, rates, rotor speeds, as "
                   "trms simulate --noise) or CHANNEL=SIGMA[,...]; default: estimated per log");
+  sub->add_option("--quantization", args->quantization,
+                  "Quantised channels: CHANNEL=STEP[,...] (e.g. alpha_v=0.00307 for 2048 counts/rev); "
+                  "noise weight sqrt(SIGMA^2 + STEP^2/12) with --noise, else max(estimate, STEP/sqrt(12))");
   sub->add_option("--channels", args->channels,
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_flag("--auto-fix", args->auto_fix,

@@ -186,6 +186,8 @@ bool FitOptions::IsValid(std::string* why) const {
   for (int i = 0; i < kNx; ++i) {
     if (!(std::isfinite(noise_sigma[i]) && noise_sigma[i] >= 0))
       return fail(std::string("noise level of ") + StateName(i) + " must be >= 0");
+    if (!(std::isfinite(quantization[i]) && quantization[i] >= 0))
+      return fail(std::string("`quantization` of ") + StateName(i) + " must be >= 0");
   }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
@@ -214,6 +216,12 @@ double EstimateNoiseSigma(const std::vector<double>& y) {
   const double m = median(d2);
   for (double& v : d2) v = std::abs(v - m);
   return 1.4826 * median(d2) / std::sqrt(6.0);
+}
+
+double CombinedNoiseLevel(double given, double estimated, double q) {
+  const double quant = q / std::sqrt(12.0);
+  if (given > 0) return std::sqrt(given * given + quant * quant);
+  return std::max(estimated, quant);
 }
 
 namespace {
@@ -418,13 +426,13 @@ void SetNoiseLevels(const FitOptions& o, std::vector<PreparedLog>* logs,
     for (int c = 0; c < kNx; ++c) {
       if (!pl.channels[c]) continue;
       if (o.noise_sigma[c] > 0) {
-        pl.sigma[c] = o.noise_sigma[c];
+        pl.sigma[c] = CombinedNoiseLevel(o.noise_sigma[c], 0, o.quantization[c]);
         continue;
       }
       std::vector<double> y(pl.log->size());
       for (size_t k = 0; k < y.size(); ++k) y[k] = pl.log->x[k](c);
       const double floor = 1e-9 * NoiseScale(c);
-      double s = EstimateNoiseSigma(y);
+      double s = CombinedNoiseLevel(0, EstimateNoiseSigma(y), o.quantization[c]);
       if (!(s > floor)) {
         warnings->push_back("log " + pl.name + ": channel " + StateName(c) +
                             " looks noise-free (estimated sigma " + Fmt(s) + " " + StateUnit(c) +
@@ -503,6 +511,10 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     if (o.channels_explicit && o.use_channel[c] && !present[c]) {
       throw InputError(std::string("`use_channel`: channel ") + StateName(c) +
                        " is missing in every log");
+    }
+    if (o.quantization[c] > 0 && !present[c]) {
+      throw InputError(std::string("`quantization`: channel ") + StateName(c) +
+                       " is not in any log used in the fit");
     }
     if (o.noise_sigma[c] > 0 && !present[c]) {
       throw InputError(std::string("`noise_sigma`: channel ") + StateName(c) +

@@ -143,6 +143,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   po.horizon_seconds = options.prediction_horizon_seconds;
   po.substeps = options.fit.substeps;
   po.noise_sigma = options.fit.noise_sigma;
+  po.quantization = options.fit.quantization;
   po.simulator = options.simulator;
   for (size_t l = 0; l < out.validation.size(); ++l) {
     LogValidation& v = out.validation[l];

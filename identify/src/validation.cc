@@ -200,12 +200,14 @@ KStepPrediction PredictKStep(const Log& log, const Parameters& params, const Sta
   base.scale.fill(1.0);
   for (int c = 0; c < kNx; ++c) {
     if (!channels[c] || !log.measured[c]) continue;
-    double sigma = o.noise_sigma[c];
-    if (!(sigma > 0)) {
+    double estimated = 0;
+    if (!(o.noise_sigma[c] > 0)) {
       std::vector<double> y(n);
       for (size_t k = 0; k < n; ++k) y[k] = log.x[k](c);
-      sigma = std::max(EstimateNoiseSigma(y), 1e-9 * NoiseScale(c));
+      estimated = EstimateNoiseSigma(y);
     }
+    const double sigma = std::max(CombinedNoiseLevel(o.noise_sigma[c], estimated, o.quantization[c]),
+                                  1e-9 * NoiseScale(c));
     base.channels[base.num_channels++] = c;
     base.inv_sigma[c] = 1.0 / sigma;
   }

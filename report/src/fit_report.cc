@@ -141,6 +141,10 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   for (int c = 0; c < kNx; ++c) {
     if (fo.noise_sigma[c] > 0) noise[StateName(c)] = fo.noise_sigma[c];
   }
+  json quant = json::object();
+  for (int c = 0; c < kNx; ++c) {
+    if (fo.quantization[c] > 0) quant[StateName(c)] = fo.quantization[c];
+  }
   j["options"] = {{"segment_seconds", fo.segment_seconds},
                   {"substeps", fo.substeps},
                   {"threads", fo.num_threads},
@@ -149,6 +153,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"loss_scale", fo.loss_scale},
                   {"linear_solver", LinearSolverName(fo.linear_solver)},
                   {"noise", noise},
+                  {"quantization", quant},
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},

@@ -58,7 +58,7 @@ TEST_F(IdentifyCli, HelpListsTheFlags) {
   for (const char* flag : {"--params", "--log", "--validate", "--free", "--fix", "--segment",
                            "--threads", "--out", "--report", "--plots", "--substeps", "--loss",
                            "--max-iterations", "--auto-fix", "--noise", "--bound",
-                           "--prediction-horizon", "--residual-lags"}) {
+                           "--prediction-horizon", "--residual-lags", "--quantization"}) {
     EXPECT_THAT(r.out, HasSubstr(flag));
   }
 }
@@ -169,6 +169,19 @@ TEST_F(IdentifyCli, ScaledNoiseLevelOnAnAnglesOnlyLog) {
   EXPECT_DOUBLE_EQ(noise.at("alpha_v").at("value").get<double>(), 0.001);
   EXPECT_FALSE(noise.at("alpha_v").at("estimated").get<bool>());
   EXPECT_FALSE(noise.contains("omega_m"));
+  // Encoder steps: the weight combines the noise and the quantisation q / sqrt(12).
+  const auto rq = RunTrms("identify --params " + kTruth + " --out " + fit_ + " --report " + report_ +
+                              " --log " + angles + " --noise 0.001 --quantization alpha_v=0.00307"
+                              " --free a1,b1,b2,kfv,Bv --quiet",
+                          dir_);
+  ASSERT_EQ(rq.exit_code, 0) << rq.err;
+  const nlohmann::json jq = nlohmann::json::parse(Slurp(report_));
+  EXPECT_DOUBLE_EQ(jq.at("options").at("quantization").at("alpha_v").get<double>(), 0.00307);
+  EXPECT_DOUBLE_EQ(
+      jq.at("logs").at("angles.csv").at("noise_sigma").at("alpha_v").at("value").get<double>(),
+      std::sqrt(0.001 * 0.001 + 0.00307 * 0.00307 / 12));
+  EXPECT_DOUBLE_EQ(
+      jq.at("logs").at("angles.csv").at("noise_sigma").at("alpha_h").at("value").get<double>(), 0.001);
   // A per-channel level for a channel no log has is an error.
   fs::remove(fit_);
   fs::remove(report_);
@@ -210,6 +223,8 @@ TEST_F(IdentifyCli, BadInputExitsTwoAndWritesNothing) {
       {"--log " + log_ + " --loss tukey", "unknown loss"},
       {"--log " + log_ + " --prediction-horizon 0", "--prediction-horizon"},
       {"--log " + log_ + " --residual-lags 0", "--residual-lags"},
+      {"--log " + log_ + " --quantization alpha_v=-1", "STEP must be > 0"},
+      {"--log " + log_ + " --quantization alpha_q=0.003", "unknown state column"},
   };
   for (const auto& c : cases) {
     const auto r = Run(c.args);

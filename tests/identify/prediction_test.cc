@@ -13,6 +13,7 @@
 
 #include "test_util.h"
 #include "trms/care.h"
+#include "trms/errors.h"
 #include "trms/excitation.h"
 #include "trms/experiment.h"
 #include "trms/identify.h"
@@ -377,6 +378,63 @@ TEST(ResidualTests, FlagTheYawOfAPlantWithAStiffeningCable) {
   EXPECT_EQ(std::find(missed.begin(), missed.end(), kAlphaV), missed.end()) << names;
   std::printf("stiffening cable: s^2 = %.3g, missed channels:%s\n", r.fit.residual_variance,
               names.c_str());
+}
+
+// ---------------------------------------------------------------------------
+// Encoder angles: 2048 counts per revolution
+
+TEST(Quantization, CombinedNoiseLevel) {
+  const double q = 0.00307;
+  EXPECT_DOUBLE_EQ(CombinedNoiseLevel(0.001, 0.5, q), std::sqrt(1e-6 + q * q / 12));
+  EXPECT_DOUBLE_EQ(CombinedNoiseLevel(0, 0.002, q), 0.002);        // the estimate above q/sqrt 12
+  EXPECT_DOUBLE_EQ(CombinedNoiseLevel(0, 1e-5, q), q / std::sqrt(12.0));  // floor
+  EXPECT_DOUBLE_EQ(CombinedNoiseLevel(0.001, 0, 0), 0.001);
+}
+
+// Angles quantised to encoder counts on top of the sensor noise: with the
+// quantisation in the noise model the weighted residuals are at the noise
+// level (s^2 ~ 1); without it the angles' weights are too large.
+TEST(Quantization, EncoderAnglesFitAtTheNoiseLevelWithTheQuantisationModel) {
+  const Parameters truth = Truth();
+  const double q = 2 * M_PI / 2048;
+  std::vector<Log> logs;
+  for (uint64_t seed : {1u, 2u}) {
+    const Equilibrium hover = ComputeEquilibrium(truth, 0, 0);
+    ExcitationOptions eo;
+    eo.type = seed == 1 ? ExcitationType::kMultisine : ExcitationType::kPrbs;
+    eo.duration = 20;
+    eo.seed = seed;
+    ExperimentOptions xo;
+    xo.noise_sigma = 0.001;
+    xo.noise_seed = seed;
+    Log log = SimulateExperiment(truth, hover.x, InputsFromExcitation(MakeExcitation(hover.u, eo)), xo);
+    for (StateVector& x : log.x) {
+      for (int c : {kAlphaV, kAlphaH}) x(c) = q * std::round(x(c) / q);
+    }
+    logs.push_back(log);
+  }
+  FitOptions o;
+  o.num_threads = 2;
+  for (int c = 0; c < kNx; ++c) o.noise_sigma[c] = 0.001 * NoiseScale(c);
+  const std::vector<FitLog> fl = {{"a", &logs[0]}, {"b", &logs[1]}};
+  const FitResult plain = FitParameters(fl, truth, ParameterSpec::Default(), o);
+  o.quantization[kAlphaV] = o.quantization[kAlphaH] = q;
+  const FitResult quant = FitParameters(fl, truth, ParameterSpec::Default(), o);
+  ASSERT_TRUE(plain.ok()) << plain.message;
+  ASSERT_TRUE(quant.ok()) << quant.message;
+  EXPECT_DOUBLE_EQ(quant.logs[0].sigma[kAlphaV], std::sqrt(1e-6 + q * q / 12));
+  EXPECT_DOUBLE_EQ(quant.logs[0].sigma[kDAlphaV], 0.01);
+  EXPECT_NEAR(quant.residual_variance, 1.0, 0.1);
+  EXPECT_GT(plain.residual_variance, 1.15);
+  std::printf("s^2 with the quantisation model %.4f, without %.4f\n", quant.residual_variance,
+              plain.residual_variance);
+  // A quantisation step for a channel no log has is bad input.
+  FitOptions bad = o;
+  bad.quantization[kOmegaM] = 1.0;
+  Log angles = logs[0];
+  angles.measured = ParseStateColumns("alpha_v,alpha_h");
+  EXPECT_THROW(FitParameters({{"angles", &angles}}, truth, ParameterSpec::Default(), bad),
+               InputError);
 }
 
 }  // namespace

@@ -167,6 +167,13 @@ struct FitOptions {
   // Noise level per state channel [rad, rad/s]; > 0: given (every log);
   // 0: estimated from each log's data.
   std::array<double, kNx> noise_sigma{};
+  // Quantisation step per channel [unit] (an encoder's count, e.g. 2 pi / 2048
+  // = 3.07 mrad); 0: none. Uniform quantisation error has std q / sqrt(12):
+  // the channel's noise level is sqrt(noise_sigma^2 + q^2 / 12) when
+  // noise_sigma is given, else max(estimated, q / sqrt(12)) (the estimate
+  // from the data already contains the quantisation error; q / sqrt(12) is
+  // its floor for a channel that barely moves between counts).
+  std::array<double, kNx> quantization{};
   // Channels used in the residuals (those also present in a log). When
   // channels_explicit, each must be present in at least one log.
   std::array<bool, kNx> use_channel{{true, true, true, true, true, true}};
@@ -279,6 +286,11 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
 // sigma estimate of white noise on a smooth signal (see the header comment);
 // 0 for fewer than 3 samples.
 double EstimateNoiseSigma(const std::vector<double>& y);
+
+// The noise level of a channel from the given level (0: none given), the
+// estimate from the data and the quantisation step q (0: none), as
+// FitOptions::quantization describes.
+double CombinedNoiseLevel(double given, double estimated, double q);
 
 // A starting guess of the state at every sample of `log`: measured channels
 // smoothed (local quadratic fit over +-50 ms), unmeasured rates from the local

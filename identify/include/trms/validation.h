@@ -72,6 +72,7 @@ struct PredictionOptions {
   // Weights of the state fits per channel [unit]; 0: estimated from the log
   // (EstimateNoiseSigma, fit.h).
   std::array<double, kNx> noise_sigma{};
+  std::array<double, kNx> quantization{};  // as FitOptions::quantization
   SimulatorOptions simulator;    // the predictions (CVODE)
   bool IsValid(std::string* why) const;
 };
