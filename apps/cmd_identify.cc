@@ -2,8 +2,8 @@
 // Ceres), with standard errors, identifiability and validation.
 //
 // Outputs are written only at the end, each atomically. On a failed fit
-// (iteration limit, solver failure, a free run of the fitted model that fails)
-// the exit code is 1, FIT.yaml and the plots are NOT written, and REPORT.json
+// (iteration limit, solver failure; a diverged free run is reported, not a
+// failure) the exit code is 1, FIT.yaml and the plots are NOT written, and REPORT.json
 // (when asked for) is written with "status": "failed" and the reason. Bad
 // input exits 2 and writes nothing.
 #include <cmath>
