@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../identify/closed_loop_log.h"
 #include "cli_test_util.h"
 #include "trms/log.h"
 #include "trms/parameters.h"
@@ -234,6 +235,37 @@ TEST_F(IdentifyCli, BadInputExitsTwoAndWritesNothing) {
     }
     EXPECT_FALSE(fs::exists(fit_)) << c.args;
     EXPECT_FALSE(fs::exists(report_)) << c.args;
+  }
+}
+
+// Closed-loop logs of an open-loop-unstable beam: the held-out free run
+// diverges and is reported as such (exit 0, no fit %), with the 1 s prediction.
+TEST_F(IdentifyCli, DivergedFreeRunIsReportedWithTheTimeAndNoFitPercent) {
+  const Parameters rig = trms::testing::UnstableRig();
+  const std::string params = dir_.File("rig.yaml");
+  SaveParameters(params, rig, {"unstable test rig"});
+  const std::string all = "alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t";
+  const std::string train = dir_.File("cl_prbs.csv"), held = dir_.File("cl_chirp.csv");
+  WriteLog(train, trms::testing::ClosedLoopLog(rig, ExcitationType::kPrbs, 1, 20.0, 0.001, all));
+  WriteLog(held, trms::testing::ClosedLoopLog(rig, ExcitationType::kChirp, 3, 30.0, 0.001, all));
+  const std::string plots = dir_.File("plots");
+  const auto r = RunTrms("identify --params " + params + " --out " + fit_ + " --report " + report_ +
+                             " --log " + train + " --validate " + held +
+                             " --free a1,b1,b2,kfv,Bv --threads 2 --quiet --plots " + plots,
+                         dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("DIVERGED at t = "));
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report_));
+  const auto& fr = j.at("free_run").at("cl_chirp.csv");
+  EXPECT_TRUE(fr.at("diverged").get<bool>());
+  EXPECT_GT(fr.at("at_s").get<double>(), 0.0);
+  EXPECT_LE(fr.at("at_s").get<double>(), 30.0);
+  EXPECT_TRUE(fr.at("reason").is_string());
+  EXPECT_FALSE(j.at("fit_percent").contains("cl_chirp.csv"));  // never a fit % for it
+  EXPECT_FALSE(j.at("rmse").contains("cl_chirp.csv"));
+  EXPECT_GE(j.at("prediction_fit_percent").at("cl_chirp.csv").at("alpha_v").get<double>(), 95.0);
+  if (GnuplotAvailable()) {
+    EXPECT_TRUE(fs::exists(plots + "/cl_chirp_fit.png"));
   }
 }
 

@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include "closed_loop_log.h"
 #include "test_util.h"
 #include "trms/care.h"
 #include "trms/errors.h"
@@ -24,6 +25,9 @@ namespace trms {
 namespace {
 
 using testing::SourcePath;
+using testing::ClosedLoopLog;
+using testing::kHoverPitch;
+using testing::UnstableRig;
 
 Parameters Truth() { return LoadParameters(SourcePath("data/params/true_example.yaml")); }
 
@@ -123,72 +127,6 @@ TEST(Divergence, AnAngleBeyondTwiceItsRangeOrAFailedRunDiverges) {
 
 // ---------------------------------------------------------------------------
 // An open-loop-unstable beam in closed loop
-
-// The example rig with a gravity moment that makes the hover at a pitch of
-// 0.6 rad open-loop unstable (b1 sin > b2 cos there).
-Parameters UnstableRig() {
-  Parameters p = Truth();
-  p[kB1] = 0.08;
-  p[kB2] = 0.02;
-  return p;
-}
-constexpr double kHoverPitch = 0.6;
-
-// A closed-loop experiment: LQR state feedback at the hover (designed on the
-// true model, acting on the noisy measured state every 10 ms) plus an
-// excitation dither; the log keeps `columns`.
-Log ClosedLoopLog(const Parameters& p, ExcitationType type, uint64_t seed, double duration,
-                  double noise, const std::string& columns) {
-  const Equilibrium eq = ComputeEquilibrium(p, kHoverPitch, 0);
-  EXPECT_TRUE(eq.converged);
-  const Linearization lin = Linearize(p, eq.x, eq.u);
-  Eigen::MatrixXd Q = Eigen::MatrixXd::Zero(kNx, kNx);
-  Q.diagonal() << 1, 0.01, 0.1, 0.001, 1e-6, 1e-6;
-  const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(kNu, kNu) * 100;
-  const CareResult care = SolveCare(lin.A, lin.B, Q, R);
-  EXPECT_EQ(care.status, CareStatus::kSuccess) << care.message;
-  ExcitationOptions eo;
-  eo.type = type;
-  eo.duration = duration;
-  eo.seed = seed;
-  eo.amplitude_m = 0.006;
-  eo.amplitude_t = 0.006;
-  const InputSequence dither = MakeExcitation(eq.u, eo);
-  for (int j = 0; j < kNu; ++j) {
-    EXPECT_LT(std::abs(eq.u(j)), 0.7 * eo.u_max[j]) << "the hover input leaves no room to control";
-  }
-  SimulatorOptions so;
-  so.rtol = 1e-9;
-  so.atol = 1e-11;
-  Simulator sim(p, so);
-  sim.Reset(0, eq.x);
-  std::mt19937_64 rng(seed ^ 0x5bd1e995ULL);
-  std::normal_distribution<double> normal(0, 1);
-  Log log;
-  log.source = "closed_loop_" + std::to_string(seed);
-  log.measured = ParseStateColumns(columns);
-  const size_t n = dither.t.size();
-  for (size_t k = 0; k < n; ++k) {
-    StateVector y = sim.state();
-    for (int i = 0; i < kNx; ++i) y(i) += noise * NoiseScale(i) * normal(rng);
-    InputVector u = dither.u[k] - care.K * (y - eq.x);
-    u(0) = std::clamp(u(0), eo.u_min[0], eo.u_max[0]);
-    u(1) = std::clamp(u(1), eo.u_min[1], eo.u_max[1]);
-    log.t.push_back(dither.t[k]);
-    log.u.push_back(u);
-    StateVector logged = y;
-    for (int i = 0; i < kNx; ++i) {
-      if (!log.measured[i]) logged(i) = 0;
-    }
-    log.x.push_back(logged);
-    if (k + 1 < n) {
-      const AdvanceOutcome o = sim.Advance(dither.t[k + 1], u, DisturbanceFn());
-      EXPECT_TRUE(o.ok()) << o.message;
-      if (!o.ok()) break;
-    }
-  }
-  return log;
-}
 
 std::map<int, double> ByChannel(const std::vector<ChannelScore>& scores) {
   std::map<int, double> m;
