@@ -319,6 +319,45 @@ TEST(ResidualTests, FlagTheYawOfAPlantWithAStiffeningCable) {
 }
 
 // ---------------------------------------------------------------------------
+// 10 Hz logs: angles only, inputs held for 0.1 s, RK4 with 10 substeps.
+TEST(TenHertz, AnglesOnlyLogsFitAndPredict) {
+  const Parameters truth = Truth();
+  auto make = [&](ExcitationType type, uint64_t seed) {
+    const Equilibrium hover = ComputeEquilibrium(truth, 0, 0);
+    ExcitationOptions eo;
+    eo.type = type;
+    eo.duration = 60;
+    eo.dt = 0.1;
+    eo.seed = seed;
+    ExperimentOptions xo;
+    xo.noise_sigma = 0.001;
+    xo.noise_seed = seed;
+    xo.columns = ParseStateColumns("alpha_v,alpha_h");
+    return SimulateExperiment(truth, hover.x, InputsFromExcitation(MakeExcitation(hover.u, eo)), xo);
+  };
+  std::vector<IdentifyLog> train = {{"ms10", make(ExcitationType::kMultisine, 1)},
+                                    {"prbs10", make(ExcitationType::kPrbs, 2)}};
+  std::vector<IdentifyLog> held = {{"chirp10", make(ExcitationType::kChirp, 3)}};
+  Parameters start = truth;
+  for (int i : ParameterSpec::Default().FreeIndices()) start[i] *= 1.1;
+  IdentifyOptions o;
+  o.fit.num_threads = 2;
+  o.fit.substeps = 10;
+  o.fit.segment_seconds = 2.0;
+  o.auto_fix = true;
+  const IdentifyResult r = Identify(train, held, start, ParameterSpec::Default(), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  const LogValidation& v = r.validation.back();
+  ASSERT_TRUE(v.prediction.ok) << v.prediction.message;
+  EXPECT_EQ(v.prediction.window_starts.size(), 60u);
+  const auto fit = ByChannel(v.prediction.scores);
+  EXPECT_GE(fit.at(kAlphaV), 95.0);
+  EXPECT_GE(fit.at(kAlphaH), 95.0);
+  std::printf("10 Hz angles only: s^2 %.3f, 1 s prediction alpha_v %.2f %%, alpha_h %.2f %%\n",
+              r.fit.residual_variance, fit.at(kAlphaV), fit.at(kAlphaH));
+}
+
+// ---------------------------------------------------------------------------
 // Encoder angles: 2048 counts per revolution
 
 TEST(Quantization, CombinedNoiseLevel) {
