@@ -2,8 +2,8 @@
 // Ceres), with standard errors, identifiability and validation.
 //
 // Outputs are written only at the end, each atomically. On a failed fit
-// (iteration limit, solver failure, a free run of the fitted model that fails)
-// the exit code is 1, FIT.yaml and the plots are NOT written, and REPORT.json
+// (iteration limit, solver failure; a diverged free run is reported, not a
+// failure) the exit code is 1, FIT.yaml and the plots are NOT written, and REPORT.json
 // (when asked for) is written with "status": "failed" and the reason. Bad
 // input exits 2 and writes nothing.
 #include <cmath>
@@ -66,6 +66,33 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
   }
 }
 
+// "--quantization alpha_v=0.00307[,alpha_h=0.00307...]": the quantisation
+// step per channel [unit] (each must be in a log).
+void ParseQuantization(const std::vector<std::string>& items, std::array<double, kNx>* q) {
+  for (const std::string& item : items) {
+    size_t pos = 0;
+    while (pos <= item.size()) {
+      const size_t comma = item.find(',', pos);
+      const std::string field =
+          item.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+      const size_t eq = field.find('=');
+      if (eq == std::string::npos) {
+        throw InputError("--quantization: '" + field + "' is not CHANNEL=STEP");
+      }
+      const std::array<bool, kNx> ch = ParseStateColumns(field.substr(0, eq), "quantization");
+      const std::vector<double> v = ParseNumberList("--quantization " + field, field.substr(eq + 1));
+      if (v.size() != 1 || !(v[0] > 0)) {
+        throw InputError("--quantization " + field + ": STEP must be > 0");
+      }
+      for (int c = 0; c < kNx; ++c) {
+        if (ch[c]) (*q)[c] = v[0];
+      }
+      if (comma == std::string::npos) break;
+      pos = comma + 1;
+    }
+  }
+}
+
 }  // namespace
 
 int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result_out) {
@@ -88,6 +115,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.fit.identifiability_threshold = a.threshold;
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
+  ParseQuantization(a.quantization, &o.fit.quantization);
   if (!a.channels.empty()) {
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
@@ -95,6 +123,8 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
   o.x0_window_seconds = a.x0_window;
+  o.prediction_horizon_seconds = a.prediction_horizon;
+  o.residual.max_lag = a.residual_lags;
   std::string why;
   if (!o.IsValid(&why)) throw InputError("identify: " + why);
 
@@ -235,6 +265,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--noise", args->noise,
                   "Noise level: SIGMA (x (1,1,10,10,100,100) on angles, rates, rotor speeds, as "
                   "trms simulate --noise) or CHANNEL=SIGMA[,...]; default: estimated per log");
+  sub->add_option("--quantization", args->quantization,
+                  "Quantised channels: CHANNEL=STEP[,...] (e.g. alpha_v=0.00307 for 2048 counts/rev); "
+                  "noise weight sqrt(SIGMA^2 + STEP^2/12) with --noise, else max(estimate, STEP/sqrt(12))");
   sub->add_option("--channels", args->channels,
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_flag("--auto-fix", args->auto_fix,
@@ -246,6 +279,14 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--x0-window", args->x0_window,
                   "Held-out logs: fit the initial state on this first part [s]")
+      ->capture_default_str();
+  sub->add_option("--prediction-horizon", args->prediction_horizon,
+                  "k-step validation: restart from the state estimated on the past S s every S s "
+                  "and predict S ahead (MATLAB's compare kstep) [s]")
+      ->capture_default_str();
+  sub->add_option("--residual-lags", args->residual_lags,
+                  "Residual tests (as MATLAB's resid): autocorrelation lags 1..N and "
+                  "cross-correlation lags -N..N with each input")
       ->capture_default_str();
   sub->add_option("--out", args->out, "Fitted parameters (YAML, schema of table1.yaml)")->required();
   sub->add_option("--report", args->report, "Report (JSON): estimates, std errors, covariance, ...");

@@ -186,6 +186,8 @@ bool FitOptions::IsValid(std::string* why) const {
   for (int i = 0; i < kNx; ++i) {
     if (!(std::isfinite(noise_sigma[i]) && noise_sigma[i] >= 0))
       return fail(std::string("noise level of ") + StateName(i) + " must be >= 0");
+    if (!(std::isfinite(quantization[i]) && quantization[i] >= 0))
+      return fail(std::string("`quantization` of ") + StateName(i) + " must be >= 0");
   }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
@@ -214,6 +216,12 @@ double EstimateNoiseSigma(const std::vector<double>& y) {
   const double m = median(d2);
   for (double& v : d2) v = std::abs(v - m);
   return 1.4826 * median(d2) / std::sqrt(6.0);
+}
+
+double CombinedNoiseLevel(double given, double estimated, double q) {
+  const double quant = q / std::sqrt(12.0);
+  if (given > 0) return std::sqrt(given * given + quant * quant);
+  return std::max(estimated, quant);
 }
 
 namespace {
@@ -418,13 +426,13 @@ void SetNoiseLevels(const FitOptions& o, std::vector<PreparedLog>* logs,
     for (int c = 0; c < kNx; ++c) {
       if (!pl.channels[c]) continue;
       if (o.noise_sigma[c] > 0) {
-        pl.sigma[c] = o.noise_sigma[c];
+        pl.sigma[c] = CombinedNoiseLevel(o.noise_sigma[c], 0, o.quantization[c]);
         continue;
       }
       std::vector<double> y(pl.log->size());
       for (size_t k = 0; k < y.size(); ++k) y[k] = pl.log->x[k](c);
       const double floor = 1e-9 * NoiseScale(c);
-      double s = EstimateNoiseSigma(y);
+      double s = CombinedNoiseLevel(0, EstimateNoiseSigma(y), o.quantization[c]);
       if (!(s > floor)) {
         warnings->push_back("log " + pl.name + ": channel " + StateName(c) +
                             " looks noise-free (estimated sigma " + Fmt(s) + " " + StateUnit(c) +
@@ -503,6 +511,10 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     if (o.channels_explicit && o.use_channel[c] && !present[c]) {
       throw InputError(std::string("`use_channel`: channel ") + StateName(c) +
                        " is missing in every log");
+    }
+    if (o.quantization[c] > 0 && !present[c]) {
+      throw InputError(std::string("`quantization`: channel ") + StateName(c) +
+                       " is not in any log used in the fit");
     }
     if (o.noise_sigma[c] > 0 && !present[c]) {
       throw InputError(std::string("`noise_sigma`: channel ") + StateName(c) +
@@ -1115,6 +1127,35 @@ void ResidualStatistics(const FitProblem& fp, const std::vector<double>& residua
   }
 }
 
+// The per-sample output errors y - y_hat of every log on its fitted segments,
+// without the robust loss (each segment's functor evaluated in double).
+void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) {
+  for (size_t l = 0; l < fp.logs.size(); ++l) {
+    res->logs[l].residuals.assign(fp.logs[l].log->size(), StateVector::Zero());
+  }
+  std::vector<double> r;
+  for (size_t b = 0; b < fp.residual_ids.size(); ++b) {
+    const int l = fp.residual_log[b];
+    const PreparedLog& pl = fp.logs[l];
+    const size_t j = static_cast<size_t>(fp.residual_segment[b]);
+    SegmentData d = MakeSegment(pl, j, o, res->scale, res->log_scale, fp.layout);
+    d.loss = LossType::kNone;
+    r.assign(static_cast<size_t>(d.NumResiduals()), 0.0);
+    const SegmentFunctor f(d);
+    std::vector<double> state(pl.states.begin() + static_cast<long>(kNx * j),
+                              pl.states.begin() + static_cast<long>(kNx * (j + 1)));
+    if (!f(state.data(), fp.theta.data(), r.data())) continue;
+    size_t row = 0;
+    for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
+      for (int c = 0; c < d.num_channels; ++c) {
+        const int ch = d.channels[c];
+        // r = (x - y) / sigma
+        res->logs[l].residuals[d.k_begin + static_cast<size_t>(k)](ch) = -r[row++] * pl.sigma[ch];
+      }
+    }
+  }
+}
+
 // What the identifiability analysis found: the flagged parameters and the
 // singular value below which a direction is null.
 struct Identifiability {
@@ -1383,6 +1424,7 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   }
   res.residual_variance = 2 * cost / static_cast<double>(res.dof);
   ResidualStatistics(fp, residuals, o, &res);
+  SampleResiduals(fp, o, &res);
   const Identifiability id = AnalyseIdentifiability(&jac, o, &res);
   if (res.status == FitStatus::kIterationLimit) {
     ExplainIterationLimit(&res);

@@ -1,12 +1,14 @@
 // `trms identify` as a user runs it: the success path writes FIT.yaml,
 // REPORT.json (with the keys issue 3 fixes) and the plots; bad input exits
 // non-zero and leaves no output that looks like a fit.
+#include <cmath>
 #include <filesystem>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "../identify/closed_loop_log.h"
 #include "cli_test_util.h"
 #include "trms/log.h"
 #include "trms/parameters.h"
@@ -56,7 +58,8 @@ TEST_F(IdentifyCli, HelpListsTheFlags) {
   EXPECT_EQ(r.exit_code, 0);
   for (const char* flag : {"--params", "--log", "--validate", "--free", "--fix", "--segment",
                            "--threads", "--out", "--report", "--plots", "--substeps", "--loss",
-                           "--max-iterations", "--auto-fix", "--noise", "--bound"}) {
+                           "--max-iterations", "--auto-fix", "--noise", "--bound",
+                           "--prediction-horizon", "--residual-lags", "--quantization"}) {
     EXPECT_THAT(r.out, HasSubstr(flag));
   }
 }
@@ -111,6 +114,31 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
     }
   }
   EXPECT_GT(j.at("fit_percent").at("held.csv").at("alpha_v").get<double>(), 90.0);
+  // The 1 s prediction beside the free run, keyed the same way; stable
+  // open-loop logs: no free run diverges.
+  EXPECT_DOUBLE_EQ(j.at("options").at("prediction_horizon_seconds").get<double>(), 1.0);
+  for (const char* log : {"tiny.csv", "held.csv"}) {
+    EXPECT_FALSE(j.at("free_run").at(log).at("diverged").get<bool>()) << log;
+    EXPECT_TRUE(j.at("logs").at(log).at("prediction").at("ok").get<bool>()) << log;
+    EXPECT_EQ(j.at("logs").at(log).at("prediction").at("windows").get<int>(), 8) << log;
+    for (const char* ch : {"alpha_v", "alpha_h", "omega_m"}) {
+      EXPECT_TRUE(j.at("prediction_fit_percent").at(log).at(ch).is_number()) << log << " " << ch;
+      EXPECT_TRUE(j.at("prediction_rmse").at(log).at(ch).is_number()) << log << " " << ch;
+    }
+  }
+  EXPECT_GT(j.at("prediction_fit_percent").at("held.csv").at("alpha_v").get<double>(), 95.0);
+  // Residual tests on the training log, every fitted channel.
+  const auto& rt = j.at("residual_tests").at("tiny.csv");
+  EXPECT_EQ(rt.size(), 6u);
+  const auto& av = rt.at("alpha_v");
+  EXPECT_EQ(av.at("autocorrelation").at("lags").size(), 26u);
+  EXPECT_EQ(av.at("cross_correlation").at("tau_m").at("lags").size(), 51u);
+  EXPECT_TRUE(av.at("pass").is_boolean());
+  EXPECT_NEAR(av.at("band").get<double>() * std::sqrt(av.at("samples").get<double>()), 2.5758,
+              1e-3);
+  EXPECT_TRUE(j.at("residual_summary").at("missed_channels").is_array());
+  EXPECT_THAT(r.out, HasSubstr("1 s prediction:"));
+  EXPECT_THAT(r.out, HasSubstr("residual tests"));
   const auto& solver = j.at("solver");
   EXPECT_GT(solver.at("iterations").get<int>(), 0);
   EXPECT_EQ(solver.at("termination"), "CONVERGENCE");
@@ -122,6 +150,8 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
   if (GnuplotAvailable()) {
     EXPECT_TRUE(fs::exists(plots + "/tiny_fit.png"));
     EXPECT_TRUE(fs::exists(plots + "/held_fit.png"));
+    EXPECT_TRUE(fs::exists(plots + "/tiny_resid.png"));
+    EXPECT_THAT(Slurp(plots + "/held_fit.csv"), HasSubstr("alpha_v_pred"));
   }
 }
 
@@ -140,6 +170,19 @@ TEST_F(IdentifyCli, ScaledNoiseLevelOnAnAnglesOnlyLog) {
   EXPECT_DOUBLE_EQ(noise.at("alpha_v").at("value").get<double>(), 0.001);
   EXPECT_FALSE(noise.at("alpha_v").at("estimated").get<bool>());
   EXPECT_FALSE(noise.contains("omega_m"));
+  // Encoder steps: the weight combines the noise and the quantisation q / sqrt(12).
+  const auto rq = RunTrms("identify --params " + kTruth + " --out " + fit_ + " --report " + report_ +
+                              " --log " + angles + " --noise 0.001 --quantization alpha_v=0.00307"
+                              " --free a1,b1,b2,kfv,Bv --quiet",
+                          dir_);
+  ASSERT_EQ(rq.exit_code, 0) << rq.err;
+  const nlohmann::json jq = nlohmann::json::parse(Slurp(report_));
+  EXPECT_DOUBLE_EQ(jq.at("options").at("quantization").at("alpha_v").get<double>(), 0.00307);
+  EXPECT_DOUBLE_EQ(
+      jq.at("logs").at("angles.csv").at("noise_sigma").at("alpha_v").at("value").get<double>(),
+      std::sqrt(0.001 * 0.001 + 0.00307 * 0.00307 / 12));
+  EXPECT_DOUBLE_EQ(
+      jq.at("logs").at("angles.csv").at("noise_sigma").at("alpha_h").at("value").get<double>(), 0.001);
   // A per-channel level for a channel no log has is an error.
   fs::remove(fit_);
   fs::remove(report_);
@@ -179,6 +222,10 @@ TEST_F(IdentifyCli, BadInputExitsTwoAndWritesNothing) {
       {"--log " + constant, "no state column"},
       {"--log " + log_ + " --noise omega_q=1", "unknown state column"},
       {"--log " + log_ + " --loss tukey", "unknown loss"},
+      {"--log " + log_ + " --prediction-horizon 0", "--prediction-horizon"},
+      {"--log " + log_ + " --residual-lags 0", "--residual-lags"},
+      {"--log " + log_ + " --quantization alpha_v=-1", "STEP must be > 0"},
+      {"--log " + log_ + " --quantization alpha_q=0.003", "unknown state column"},
   };
   for (const auto& c : cases) {
     const auto r = Run(c.args);
@@ -188,6 +235,37 @@ TEST_F(IdentifyCli, BadInputExitsTwoAndWritesNothing) {
     }
     EXPECT_FALSE(fs::exists(fit_)) << c.args;
     EXPECT_FALSE(fs::exists(report_)) << c.args;
+  }
+}
+
+// Closed-loop logs of an open-loop-unstable beam: the held-out free run
+// diverges and is reported as such (exit 0, no fit %), with the 1 s prediction.
+TEST_F(IdentifyCli, DivergedFreeRunIsReportedWithTheTimeAndNoFitPercent) {
+  const Parameters rig = trms::testing::UnstableRig();
+  const std::string params = dir_.File("rig.yaml");
+  SaveParameters(params, rig, {"unstable test rig"});
+  const std::string all = "alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t";
+  const std::string train = dir_.File("cl_prbs.csv"), held = dir_.File("cl_chirp.csv");
+  WriteLog(train, trms::testing::ClosedLoopLog(rig, ExcitationType::kPrbs, 1, 20.0, 0.001, all));
+  WriteLog(held, trms::testing::ClosedLoopLog(rig, ExcitationType::kChirp, 3, 30.0, 0.001, all));
+  const std::string plots = dir_.File("plots");
+  const auto r = RunTrms("identify --params " + params + " --out " + fit_ + " --report " + report_ +
+                             " --log " + train + " --validate " + held +
+                             " --free a1,b1,b2,kfv,Bv --threads 2 --quiet --plots " + plots,
+                         dir_);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("DIVERGED at t = "));
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report_));
+  const auto& fr = j.at("free_run").at("cl_chirp.csv");
+  EXPECT_TRUE(fr.at("diverged").get<bool>());
+  EXPECT_GT(fr.at("at_s").get<double>(), 0.0);
+  EXPECT_LE(fr.at("at_s").get<double>(), 30.0);
+  EXPECT_TRUE(fr.at("reason").is_string());
+  EXPECT_FALSE(j.at("fit_percent").contains("cl_chirp.csv"));  // never a fit % for it
+  EXPECT_FALSE(j.at("rmse").contains("cl_chirp.csv"));
+  EXPECT_GE(j.at("prediction_fit_percent").at("cl_chirp.csv").at("alpha_v").get<double>(), 95.0);
+  if (GnuplotAvailable()) {
+    EXPECT_TRUE(fs::exists(plots + "/cl_chirp_fit.png"));
   }
 }
 
