@@ -21,6 +21,11 @@ option(TRMS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TRMS_BUILD_BENCHMARKS "Build the Google Benchmark binary trms_bench" ON)
 option(TRMS_WITH_MPI "Build MPI-distributed tuning when MPI is found" ON)
 option(TRMS_FUZZ "Build the libFuzzer targets (clang; implies ASan and UBSan)" OFF)
+# The Python module `trms` (python/, pybind11 + NumPy) into build/python; off
+# when pybind11 or the Python headers are missing, and in the sanitizer build
+# (an ASan-instrumented extension cannot be loaded into an uninstrumented
+# interpreter).
+option(TRMS_PYTHON "Build the Python module trms (pybind11) when pybind11 is found" ON)
 if(TRMS_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
@@ -35,6 +40,7 @@ add_subdirectory(identify)
 add_subdirectory(control)
 add_subdirectory(report)
 add_subdirectory(apps)
+include(cmake/TrmsPython.cmake)
 
 if(TRMS_BUILD_TESTS OR TRMS_BUILD_BENCHMARKS)
   enable_testing()
@@ -55,6 +61,10 @@ install(TARGETS trms_core trms_core_internal trms_identify trms_control trms_rep
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS trms RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TRMS_PYTHON)
+  install(DIRECTORY ${CMAKE_BINARY_DIR}/python/trms DESTINATION ${TRMS_PYTHON_INSTALL_DIR}
+    PATTERN __pycache__ EXCLUDE)
+endif()
 install(DIRECTORY core/include/trms identify/include/trms control/include/trms report/include/trms DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT trmsTargets NAMESPACE trms:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trms)
 configure_package_config_file(cmake/trmsConfig.cmake.in

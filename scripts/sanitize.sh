@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${TRMS_SAN_BUILD_DIR:-build-san}
 CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
-  -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF >/dev/null
+  -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF -DTRMS_PYTHON=OFF >/dev/null
 cmake --build "$BUILD" -j "${TRMS_JOBS:-$(nproc)}"
 cd "$BUILD"
 # detect_leaks: the suite runs the CLI as child processes too; leaks fail the run.

@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin
   gnuplot-nox
+  pybind11-dev python3-dev python3-numpy python3-pytest
   clang
 )
 

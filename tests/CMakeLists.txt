@@ -73,3 +73,11 @@ if(TRMS_BUILD_TESTS)
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_library_layering.cmake)
 endif()
+# The Python module's pytest suite (python/tests) against the module in
+# build/python and the CLI in build/bin, with Debian's interpreter (NumPy).
+if(TRMS_BUILD_TESTS AND TRMS_PYTHON)
+  add_test(NAME PythonModule
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  set_tests_properties(PythonModule PROPERTIES TIMEOUT 600
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;TRMS_SOURCE_DIR=${PROJECT_SOURCE_DIR};TRMS_BINARY=$<TARGET_FILE:trms>;PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -1,0 +1,289 @@
+// trms.ControllerConfig, trms.Controller (one sample at a time from Python)
+// and trms.closed_loop (the library's closed loop, trms::RunClosedLoop).
+#include <memory>
+
+#include <pybind11/stl.h>
+
+#include "bindings.h"
+#include "trms/closed_loop.h"
+#include "trms/controller.h"
+#include "trms/errors.h"
+#include "trms/rh_lqr.h"
+#include "trms/scenario.h"
+
+namespace trms::py_bind {
+
+namespace {
+
+template <int R, int C>
+py::array_t<double> MatrixToArray(const Eigen::Matrix<double, R, C>& m) {
+  py::array_t<double> a({static_cast<py::ssize_t>(R), static_cast<py::ssize_t>(C)});
+  for (int i = 0; i < R; ++i) {
+    for (int j = 0; j < C; ++j) a.mutable_at(i, j) = m(i, j);
+  }
+  return a;
+}
+
+// A matrix from an (n, n) array, or its diagonal from an (n,) array.
+template <int N>
+Eigen::Matrix<double, N, N> MatrixOf(py::handle h, const std::string& what) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(h);
+  if (!a) PyErr_Clear();
+  Eigen::Matrix<double, N, N> m = Eigen::Matrix<double, N, N>::Zero();
+  if (a && a.ndim() == 1) {
+    const std::vector<double> v = FiniteVector(h, what, N);
+    for (int i = 0; i < N; ++i) m(i, i) = v[i];
+    return m;
+  }
+  const std::vector<double> v = FiniteMatrix(h, what, N, N, nullptr);
+  for (int i = 0; i < N; ++i) {
+    for (int j = 0; j < N; ++j) m(i, j) = v[i * N + j];
+  }
+  return m;
+}
+
+ControllerConfig ConfigOf(py::handle h, const std::string& what) {
+  if (py::isinstance<ControllerConfig>(h)) {
+    const ControllerConfig c = h.cast<ControllerConfig>();
+    std::string why;
+    if (!c.IsValid(&why)) ThrowValueError(what + ": " + why);
+    return c;
+  }
+  if (IsPath(h)) return LoadControllerConfig(PathOf(h, what));
+  ThrowValueError(what + ": expected trms.ControllerConfig or a controller file path, got " +
+                  std::string(py::str(py::type::of(h).attr("__name__"))));
+}
+
+py::list EventNames(uint32_t events) {
+  py::list l;
+  for (int b = 0; b < kNumControllerEvents; ++b) {
+    if (events & (1u << b)) l.append(ControllerEventName(b));
+  }
+  return l;
+}
+
+py::dict CountsToDict(const EventCounts& c) {
+  py::dict d;
+  d["samples"] = c.samples;
+  d["rescales"] = c.rescales;
+  d["rescaled_samples"] = c.rescaled_samples;
+  d["saturations"] = c.saturations;
+  d["singular_f"] = c.singular_f;
+  d["care_fallbacks"] = c.care_fallbacks;
+  d["care_failures"] = c.care_failures;
+  d["model_failures"] = c.model_failures;
+  return d;
+}
+
+// trms.Controller: the controller of a controller file for a model, stepped
+// by the caller. It keeps w(t - delta) itself (w(0) at the first sample after
+// reset), as the closed loop does. There is no state estimator yet: y is the
+// full measured state, and x_hat (info) is the state the last step used (the
+// model's hover, or reset's x0, before the first step).
+class PyController {
+ public:
+  PyController(py::handle model, py::handle controller) {
+    model_ = ParamsOf(model, "model");
+    config_ = ConfigOf(controller, "controller");
+    source_ = IsPath(controller) ? PathOf(controller, "controller") : std::string("controller");
+    try {
+      controller_ = MakeController(config_, model_);
+    } catch (const InputError& e) {
+      throw InputError(source_ + ": " + e.what());
+    }
+    const Equilibrium hover = ComputeEquilibrium(model_, 0, 0);
+    hover_ = hover.x;
+    Reset(py::none());
+  }
+
+  void Reset(py::handle x0) {
+    const StateVector x = x0.is_none() ? hover_ : StateOf(x0, "x0");
+    controller_->Reset();
+    x_hat_ = x;
+    first_ = true;
+    w_prev_.setZero();
+  }
+
+  py::array_t<double> Step(double t, py::handle y_in, py::handle w_in) {
+    if (!std::isfinite(t)) ThrowValueError("t: not a finite number");
+    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(y_in);
+    if (!a) PyErr_Clear();
+    if (a && !(a.ndim() == 1 && a.shape(0) == kNx)) {
+      ThrowValueError("y: expected the full state, shape (6,) (alpha_v, alpha_h, dalpha_v, "
+                      "dalpha_h, omega_m, omega_t; there is no state estimator yet), got " +
+                      std::to_string(a.size()) + " values");
+    }
+    const StateVector y = StateOf(y_in, "y");
+    const OutputVector w = PairOf(w_in, "w");
+    const InputVector u = controller_->Step(t, y, w, first_ ? w : w_prev_);
+    w_prev_ = w;
+    first_ = false;
+    x_hat_ = y;
+    return ToArray(u.data(), kNu);
+  }
+
+  py::dict Info() const {
+    const StepInfo& s = controller_->last_step();
+    py::dict d;
+    d["R_scale"] = s.R_scale;
+    d["R_diag"] = ToArray(s.R_diag.data(), 2);
+    d["saturated"] = (s.events & kEventSaturated) != 0;
+    d["u_unsaturated"] = ToArray(s.u_unsaturated.data(), kNu);
+    d["u_min"] = ToArray(config_.u_min.data(), kNu);
+    d["u_max"] = ToArray(config_.u_max.data(), kNu);
+    d["rescales"] = s.rescales;
+    d["care_solves"] = s.care_solves;
+    d["care_iterations"] = s.newton_iterations;
+    d["events"] = EventNames(s.events);
+    d["elapsed_s"] = s.elapsed_s;
+    d["x_hat"] = ToArray(x_hat_.data(), kNx);
+    if (const auto* rh = dynamic_cast<const RhLqr*>(controller_.get())) {
+      d["R_scale_next"] = rh->R_scale();
+    }
+    d["counts"] = CountsToDict(controller_->counts());
+    return d;
+  }
+
+  Controller& controller() { return *controller_; }
+  const Parameters& model() const { return model_; }
+  const ControllerConfig& config() const { return config_; }
+
+ private:
+  Parameters model_;
+  ControllerConfig config_;
+  std::string source_;
+  std::unique_ptr<Controller> controller_;
+  StateVector hover_ = StateVector::Zero();
+  StateVector x_hat_ = StateVector::Zero();
+  OutputVector w_prev_ = OutputVector::Zero();
+  bool first_ = true;
+};
+
+py::dict ClosedLoop(py::handle scenario_in, PyController& c, py::handle plant_in, bool accurate) {
+  Scenario scenario;
+  if (py::isinstance<Scenario>(scenario_in)) {
+    scenario = scenario_in.cast<Scenario>();
+  } else {
+    scenario = LoadScenario(PathOf(scenario_in, "scenario"));
+  }
+  CheckScenarioSteps(scenario, c.config().delta, "controller");
+  const Parameters plant =
+      plant_in.is_none() ? scenario.PlantFrom(scenario.plant ? *scenario.plant : c.model())
+                         : scenario.PlantFrom(ParamsOf(plant_in, "plant"));
+  ClosedLoopOptions o;
+  if (accurate) o.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();
+  ClosedLoopResult r;
+  {
+    py::gil_scoped_release release;
+    r = RunClosedLoop(scenario, plant, c.controller(), o);
+  }
+  c.Reset(py::none());
+  const size_t n = r.size();
+  py::array_t<double> t(static_cast<py::ssize_t>(n));
+  py::array_t<double> w({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(2)});
+  py::array_t<double> u({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(2)});
+  py::array_t<double> d({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(2)});
+  py::array_t<double> R({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(2)});
+  py::list events;
+  for (size_t k = 0; k < n; ++k) {
+    t.mutable_at(k) = r.t[k];
+    for (int i = 0; i < 2; ++i) {
+      w.mutable_at(k, i) = r.w[k](i);
+      u.mutable_at(k, i) = r.u[k](i);
+      d.mutable_at(k, i) = r.d[k](i);
+      R.mutable_at(k, i) = r.R[k](i);
+    }
+    events.append(FormatEvents(r.events[k], r.rescales[k]));
+  }
+  py::dict out;
+  out["scenario"] = r.scenario;
+  out["controller"] = r.controller;
+  out["status"] = ClosedLoopStatusName(r.status);
+  out["message"] = r.message;
+  out["t"] = t;
+  out["w"] = w;
+  out["x"] = ToArray2(r.x);
+  out["u"] = u;
+  out["d"] = d;
+  out["R"] = R;
+  out["events"] = events;
+  out["counts"] = CountsToDict(r.counts);
+  return out;
+}
+
+}  // namespace
+
+void BindControl(py::module_& m) {
+  py::class_<ControllerConfig>(m, "ControllerConfig",
+                               "A controller file (data/controllers/default.yaml's keys)")
+      .def(py::init([]() { return DefaultControllerConfig(); }))
+      .def_property("type", [](const ControllerConfig& c) { return std::string(ControllerTypeName(c.type)); },
+                    [](ControllerConfig& c, const std::string& t) {
+                      if (t == "rh_lqr") c.type = ControllerType::kRhLqr;
+                      else if (t == "lqr_hover") c.type = ControllerType::kLqrHover;
+                      else ThrowValueError("type: '" + t + "' (expected rh_lqr or lqr_hover)");
+                    })
+      .def_property("delta", [](const ControllerConfig& c) { return c.delta; },
+                    [](ControllerConfig& c, py::handle v) { c.delta = FiniteNumber(v, "delta"); })
+      .def_property("Q", [](const ControllerConfig& c) { return MatrixToArray(c.Q); },
+                    [](ControllerConfig& c, py::handle v) { c.Q = MatrixOf<kNx>(v, "Q"); })
+      .def_property("R", [](const ControllerConfig& c) { return MatrixToArray(c.R); },
+                    [](ControllerConfig& c, py::handle v) { c.R = MatrixOf<kNu>(v, "R"); })
+      .def_property("mu", [](const ControllerConfig& c) { return c.mu; },
+                    [](ControllerConfig& c, py::handle v) { c.mu = FiniteNumber(v, "mu"); })
+      .def_property("gamma", [](const ControllerConfig& c) { return c.gamma; },
+                    [](ControllerConfig& c, py::handle v) { c.gamma = FiniteNumber(v, "gamma"); })
+      .def_property("R_min", [](const ControllerConfig& c) { return c.R_min; },
+                    [](ControllerConfig& c, py::handle v) { c.R_min = FiniteNumber(v, "R_min"); })
+      .def_property("R_max", [](const ControllerConfig& c) { return c.R_max; },
+                    [](ControllerConfig& c, py::handle v) { c.R_max = FiniteNumber(v, "R_max"); })
+      .def_readwrite("max_rescale", &ControllerConfig::max_rescale)
+      .def_property("u_min", [](const ControllerConfig& c) { return ToArray(c.u_min.data(), kNu); },
+                    [](ControllerConfig& c, py::handle v) { c.u_min = PairOf(v, "u_min"); })
+      .def_property("u_max", [](const ControllerConfig& c) { return ToArray(c.u_max.data(), kNu); },
+                    [](ControllerConfig& c, py::handle v) { c.u_max = PairOf(v, "u_max"); })
+      .def_property("rcond_min", [](const ControllerConfig& c) { return c.rcond_min; },
+                    [](ControllerConfig& c, py::handle v) { c.rcond_min = FiniteNumber(v, "rcond_min"); })
+      .def_property("c_hat_filter", [](const ControllerConfig& c) { return c.c_hat_filter; },
+                    [](ControllerConfig& c, py::handle v) { c.c_hat_filter = FiniteNumber(v, "c_hat_filter"); })
+      .def("validate", [](const ControllerConfig& c) {
+        std::string why;
+        return c.IsValid(&why) ? std::string() : why;
+      }, "The first problem of the settings, '' when valid")
+      .def("copy", [](const ControllerConfig& c) { return c; });
+  m.def("load_controller", [](py::handle path) { return LoadControllerConfig(PathOf(path, "path")); },
+        py::arg("path"));
+  m.def("save_controller", [](py::handle path, py::handle config, std::vector<std::string> header) {
+          const std::string where = PathOf(path, "path");
+          SaveControllerConfig(where, ConfigOf(config, "config"), header);
+        }, py::arg("path"), py::arg("config"), py::arg("header") = std::vector<std::string>());
+
+  py::class_<PyController>(m, "Controller",
+                           "The controller of a controller file (rh_lqr or lqr_hover) for a "
+                           "model; step() it once per sample time delta.")
+      .def(py::init<py::handle, py::handle>(), py::kw_only(), py::arg("model"),
+           py::arg("controller"))
+      .def("reset", &PyController::Reset, py::arg("x0") = py::none(),
+           "Back to the state before the first sample; x_hat starts from x0, else the "
+           "model's hover equilibrium")
+      .def("step", &PyController::Step, py::arg("t"), py::arg("y"), py::arg("w"),
+           "One sample at time t: y the measured full state (6), w the reference "
+           "(alpha_v, alpha_h). Returns u = (u_m, u_t) in the model's input units, applied "
+           "until the next sample")
+      .def_property_readonly("info", &PyController::Info)
+      .def_property_readonly("delta", [](const PyController& c) { return c.config().delta; })
+      .def_property_readonly("type", [](const PyController& c) {
+        return std::string(ControllerTypeName(c.config().type));
+      })
+      .def_property_readonly("config", [](const PyController& c) { return c.config(); })
+      .def_property_readonly("model", [](const PyController& c) { return c.model(); });
+
+  m.def("closed_loop", &ClosedLoop, py::arg("scenario"), py::arg("controller"),
+        py::arg("plant") = py::none(), py::arg("accurate") = false,
+        "The library's closed loop (trms::RunClosedLoop, as trms validate runs it) of a "
+        "scenario (path or Scenario) with a trms.Controller; plant: the plant parameters "
+        "(default: the scenario's plant, else the controller's model, times plant_scale). "
+        "Returns a dict of arrays t, w, x, u, d, R, events and status, message, counts.");
+}
+
+}  // namespace trms::py_bind

@@ -1,0 +1,114 @@
+"""trms.identify, trms.validate, trms.tune return the CLI's reports."""
+import numpy as np
+import pytest
+
+import trms
+from conftest import cli_error, data, load_json, run_cli, without_timing
+
+
+def test_validate_dict_equals_the_cli_report(tmp_path, table1, default_controller):
+    scenarios = [data("scenarios/fig4.yaml"), data("scenarios/mismatch15.yaml")]
+    run_cli("validate", "--model", table1, "--controller", default_controller,
+            *sum((["--scenario", s] for s in scenarios), []), "--out", tmp_path / "cli",
+            "--no-plots", "--quiet", "--threads", "2")
+    cli = load_json(tmp_path / "cli" / "report.json")
+    py = trms.validate(table1, default_controller, scenarios, threads=2)
+    assert without_timing(py) == without_timing(cli)
+    assert py["all_passed"] == cli["all_passed"]
+    assert "wall_time_s" in py  # the timing fields are there, only not compared
+
+
+def test_validate_from_objects_and_out(tmp_path, default_controller):
+    p = trms.load_params(data("params/table1.yaml"))
+    cfg = trms.load_controller(default_controller)
+    py = trms.validate(p, cfg, data("scenarios/fig4.yaml"), out=str(tmp_path / "v"), threads=1)
+    assert (tmp_path / "v" / "report.json").exists()
+    on_disk = load_json(tmp_path / "v" / "report.json")
+    assert py == on_disk
+
+
+def test_tune_dict_equals_the_cli_report(tmp_path, table1, default_controller):
+    args = dict(budget=20, population=10, seed=3, threads=2)
+    run_cli("tune", "--model", table1, "--controller", default_controller,
+            "--scenario", data("scenarios/fig4.yaml"), "--budget", 20, "--population", 10,
+            "--seed", 3, "--threads", 2, "--out", tmp_path / "tuned.yaml",
+            "--report", tmp_path / "tune.json", "--quiet")
+    cli = load_json(tmp_path / "tune.json")
+    py = trms.tune(table1, default_controller, [data("scenarios/fig4.yaml")],
+                   out=str(tmp_path / "py.yaml"), **args)
+    assert without_timing(py) == without_timing(cli)
+    assert py["evaluations"] == 20
+    assert (tmp_path / "py.yaml").read_text() == (tmp_path / "tuned.yaml").read_text()
+
+
+def test_identify_result_equals_the_cli_report(tmp_path, table1):
+    logs = [data("logs/train_multisine.csv")]
+    held_out = [data("logs/validate_chirp.csv")]
+    p = run_cli("identify", "--params", table1, "--log", logs[0], "--validate", held_out[0],
+                "--out", tmp_path / "fit.yaml", "--report", tmp_path / "report.json", "--quiet")
+    assert p.returncode == 0
+    cli = load_json(tmp_path / "report.json")
+    r = trms.identify(logs, table1, validate=held_out)
+    assert without_timing(r.report) == without_timing(cli)
+    assert r.ok and r.exit_code == 0 and r.report["status"] == "ok"
+    fitted = trms.load_params(tmp_path / "fit.yaml")
+    assert r.estimates == fitted
+    for name, entry in cli["parameters"].items():
+        assert r.estimates[name] == entry["estimate"]
+        assert r.std_errors[name] == entry["std_error"]
+    assert r.std_errors["a1"] > 0 and r.std_errors["lm"] == 0  # free / held
+    assert "a1" in r.summary
+
+
+def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
+    # Five free parameters from Table I end far from the logs: the CLI exits 1
+    # with "status": "failed"; Python returns the same report with ok False.
+    log = data("logs/train_multisine.csv")
+    p = run_cli("identify", "--params", table1, "--log", log, "--free", "a1,b1,b2,kfv,Bv",
+                "--max-iterations", 30, "--out", tmp_path / "fit.yaml",
+                "--report", tmp_path / "report.json", "--quiet")
+    assert p.returncode == 1 and not (tmp_path / "fit.yaml").exists()
+    cli = load_json(tmp_path / "report.json")
+    r = trms.identify(log, table1, free=["a1", "b1", "b2", "kfv", "Bv"], max_iterations=30)
+    assert not r.ok and r.exit_code == 1 and r.report["status"] == "failed"
+    assert without_timing(r.report) == without_timing(cli)
+    assert r.message == cli["message"] and "--segment" in r.message
+
+
+@pytest.mark.parametrize("call,flags", [
+    (lambda t, c: trms.validate(t, c, data("scenarios/fig4.yaml"), threads=-1),
+     ["validate", "--threads", "-1"]),
+    (lambda t, c: trms.tune(t, c, data("scenarios/fig4.yaml"), budget=3),
+     ["tune", "--budget", "3"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, fix="a1,nonsense"),
+     ["identify", "--fix", "a1,nonsense"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, loss="square"),
+     ["identify", "--loss", "square"]),
+])
+def test_bad_options_raise_the_clis_message(tmp_path, table1, default_controller, call, flags):
+    with pytest.raises(ValueError) as e:
+        call(table1, default_controller)
+    stage = flags[0]
+    if stage == "identify":
+        base = ["identify", "--params", table1, "--log", data("logs/train_prbs.csv"),
+                "--out", tmp_path / "f.yaml"]
+    else:
+        base = [stage, "--model", table1, "--controller", default_controller,
+                "--scenario", data("scenarios/fig4.yaml"), "--out",
+                tmp_path / ("v" if stage == "validate" else "t.yaml")]
+    assert str(e.value) == cli_error(*base, *flags[1:])
+
+
+def test_unknown_and_mistyped_options(table1, default_controller):
+    with pytest.raises(ValueError, match="unknown option 'budgett'"):
+        trms.tune(table1, default_controller, data("scenarios/fig4.yaml"), budgett=10)
+    with pytest.raises(ValueError, match="unknown option 'mpi'"):
+        trms.tune(table1, default_controller, data("scenarios/fig4.yaml"), mpi=True)
+    with pytest.raises(ValueError, match="budget: expected an int, got str"):
+        trms.tune(table1, default_controller, data("scenarios/fig4.yaml"), budget="10")
+    with pytest.raises(ValueError, match="unknown option 'segmnt'"):
+        trms.identify(data("logs/train_prbs.csv"), table1, segmnt=2)
+    with pytest.raises(ValueError, match="no-such.csv"):
+        trms.identify(data("logs/no-such.csv"), table1)
+    with pytest.raises(ValueError, match="scenarios: expected a path"):
+        trms.validate(table1, default_controller, 42)

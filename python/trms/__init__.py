@@ -1,0 +1,76 @@
+"""trms: identification, adaptive RH-LQR control, tuning and validation of the
+Twin Rotor MIMO System, from Python (bindings of the C++ libraries; README
+"Use from Python").
+
+    params = trms.load_params("data/params/table1.yaml")     # dict-like, SI units
+    x = trms.simulate(params, t, u, x0)                      # (len(t), 6) states
+    fit = trms.identify(["data/logs/train_multisine.csv"], params)
+    fit.estimates, fit.std_errors, fit.report                # report: the CLI's report.json
+    c = trms.Controller(model=params, controller="data/controllers/default.yaml")
+    u = c.step(t, y, w)                                      # y: the full state (6)
+    trms.validate(...), trms.tune(...)                       # the CLI's report dicts
+
+Bad input raises ValueError with the message the CLI prints.
+"""
+from dataclasses import dataclass, field
+from typing import Any, Dict, Optional
+
+from ._trms import (  # noqa: F401
+    Controller,
+    ControllerConfig,
+    Params,
+    Plant,
+    Scenario,
+    UnknownKeyError,
+    closed_loop,
+    equilibrium,
+    input_names,
+    load_controller,
+    load_params,
+    load_scenario,
+    nominal_params,
+    save_controller,
+    save_params,
+    simulate,
+    state_names,
+    tune,
+    validate,
+)
+from . import _trms
+
+__all__ = [
+    "Controller", "ControllerConfig", "IdentifyResult", "Params", "Plant", "Scenario",
+    "UnknownKeyError", "closed_loop", "equilibrium", "identify", "input_names",
+    "load_controller", "load_params", "load_scenario", "nominal_params", "save_controller",
+    "save_params", "simulate", "state_names", "tune", "validate",
+]
+
+
+@dataclass
+class IdentifyResult:
+    """What trms.identify returns: the fitted parameters, their standard errors
+    and the report (the dict of `trms identify --report`'s JSON)."""
+
+    ok: bool                   # converged, valid, every free run succeeded (CLI exit 0)
+    exit_code: int             # the CLI's: 0, or 1 for a failed fit
+    message: str               # why not ok
+    estimates: Params          # the fitted set (fixed parameters at their start value)
+    report: Dict[str, Any]     # == json.load(open(REPORT.json)) of the CLI
+    summary: str               # the CLI's stdout summary
+    std_errors: Dict[str, Optional[float]] = field(init=False)  # None: not determined
+
+    def __post_init__(self):
+        self.std_errors = {name: entry.get("std_error")
+                           for name, entry in self.report.get("parameters", {}).items()}
+
+
+def identify(logs, params, validate=(), **options) -> IdentifyResult:
+    """`trms identify` (apps/stages.h RunIdentify) on the training logs (paths)
+    from the starting parameters (Params or a path), with held-out logs
+    `validate`. Options are the CLI's flags: free, fix, bound, segment,
+    substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
+    channels, auto_fix, auto_fix_rounds, identifiability_threshold, x0_window,
+    out (FIT.yaml; default: a temporary file), report, plots, quiet (True)."""
+    r = _trms._identify(logs, params, list(validate) if not isinstance(validate, str)
+                        else [validate], dict(options))
+    return IdentifyResult(**r)
