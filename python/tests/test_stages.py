@@ -112,3 +112,25 @@ def test_unknown_and_mistyped_options(table1, default_controller):
         trms.identify(data("logs/no-such.csv"), table1)
     with pytest.raises(ValueError, match="scenarios: expected a path"):
         trms.validate(table1, default_controller, 42)
+
+
+def test_long_calls_release_the_gil(table1, default_controller):
+    # While trms.validate runs in a thread, this thread keeps running Python:
+    # with the GIL held for the whole call it could not run at all.
+    import threading
+    import time
+
+    done = {}
+    worker = threading.Thread(target=lambda: done.setdefault(
+        "r", trms.validate(table1, default_controller, data("scenarios/fig4.yaml"), threads=1)))
+    ticks = 0
+    start = time.monotonic()
+    worker.start()
+    time.sleep(0.05)
+    while worker.is_alive():
+        ticks += 1
+        time.sleep(0.001)
+    elapsed = time.monotonic() - start
+    worker.join()
+    assert done["r"]["all_passed"]
+    assert elapsed > 0.3 and ticks > 0.3 * elapsed / 0.002, (ticks, elapsed)
