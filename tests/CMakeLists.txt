@@ -50,12 +50,16 @@ endif()
 if(TRMS_BUILD_TESTS)
   set(_prefix ${CMAKE_BINARY_DIR}/consumer-test/prefix)
   set(_build ${CMAKE_BINARY_DIR}/consumer-test/build)
+  set(_python "")
+  if(TRMS_PYTHON)
+    set(_python -DPYTHON=${Python_EXECUTABLE} -DPYTHON_DIR=${TRMS_PYTHON_INSTALL_DIR})
+  endif()
   add_test(NAME InstalledPackageConsumer
     COMMAND ${CMAKE_COMMAND}
       -DBUILD_DIR=${CMAKE_BINARY_DIR} -DPREFIX=${_prefix} -DCONSUMER_BUILD=${_build}
       -DCONSUMER_SOURCE=${CMAKE_CURRENT_SOURCE_DIR}/consumer -DCXX=${CMAKE_CXX_COMPILER}
       -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -DSANITIZE=${TRMS_FUZZ}
-      -DCONTROLLER=${PROJECT_SOURCE_DIR}/data/controllers/default.yaml
+      -DCONTROLLER=${PROJECT_SOURCE_DIR}/data/controllers/default.yaml ${_python}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
   set_tests_properties(InstalledPackageConsumer PROPERTIES TIMEOUT 600)
 endif()

@@ -18,3 +18,9 @@ run(${CMAKE_COMMAND} -S ${CONSUMER_SOURCE} -B ${CONSUMER_BUILD} -DCMAKE_CXX_COMP
     -DCMAKE_BUILD_TYPE=${BUILD_TYPE} -DCMAKE_PREFIX_PATH=${PREFIX} ${flags})
 run(${CMAKE_COMMAND} --build ${CONSUMER_BUILD})
 run(${CONSUMER_BUILD}/consumer ${CONTROLLER})
+# The installed Python package (TRMS_PYTHON builds): imported from the prefix
+# alone (consumer.py), it steps the installed controller once.
+if(PYTHON)
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${PREFIX}/${PYTHON_DIR} PYTHONDONTWRITEBYTECODE=1
+      ${PYTHON} ${CONSUMER_SOURCE}/consumer.py ${PREFIX} ${CONTROLLER})
+endif()
