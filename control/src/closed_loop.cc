@@ -109,6 +109,8 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
   std::mt19937_64 rng(scenario.noise.seed ^ 0x9E3779B97F4A7C15ULL);
   std::normal_distribution<double> normal(0.0, 1.0);
   OutputVector w_prev = scenario.Reference(0.0);
+  const bool trajectory = controller.type() == ControllerType::kRhLqr &&
+                          controller.config().reference_mode == ReferenceMode::kTrajectory;
 
   for (long k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) * delta;
@@ -124,7 +126,13 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
       for (int i = 0; i < kNx; ++i) xm(i) += scenario.noise.sigma(i) * normal(rng);
     }
     const OutputVector w = scenario.Reference(t);
-    const InputVector u = controller.Step(t, xm, w, w_prev);
+    ReferenceSample ref;
+    if (trajectory) {
+      ref = scenario.ReferenceTrajectory(t, controller.config().reference_filter);
+    } else {
+      ref.w = w;
+    }
+    const InputVector u = controller.Step(t, xm, w, w_prev, ref);
     TRMS_DEMAND_MSG(u.allFinite(), std::string(controller.name()) + " returned a non-finite input");
     const StepInfo& info = controller.last_step();
     res.t.push_back(t);

@@ -147,6 +147,10 @@ std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
     *why = "c_hat_filter = " + FormatDouble(c.c_hat_filter) + ": must be in [0, 1000] s";
     return "c_hat_filter";
   }
+  if (!(c.reference_filter >= 0 && c.reference_filter <= 1e3)) {
+    *why = "reference_filter = " + FormatDouble(c.reference_filter) + ": must be in [0, 1000] s";
+    return "reference_filter";
+  }
   if (!(c.rcond_min >= 0 && c.rcond_min < 1)) {
     *why = "rcond_min = " + FormatDouble(c.rcond_min) + ": must be in [0, 1)";
     return "rcond_min";
@@ -155,6 +159,14 @@ std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
 }
 
 }  // namespace
+
+const char* ReferenceModeName(ReferenceMode m) {
+  switch (m) {
+    case ReferenceMode::kPaper: return "paper";
+    case ReferenceMode::kTrajectory: return "trajectory";
+  }
+  return "unknown";
+}
 
 const char* ControllerTypeName(ControllerType t) {
   switch (t) {
@@ -188,6 +200,8 @@ ControllerConfig DefaultControllerConfig() {
   c.u_max = InputVector(0.03, 0.01);
   c.rcond_min = 1e-9;
   c.c_hat_filter = 0.1;
+  c.reference_mode = ReferenceMode::kTrajectory;
+  c.reference_filter = 0.2;
   return c;
 }
 
@@ -199,6 +213,8 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   std::vector<std::string> allowed = kKeys;
   allowed.push_back("tuning");
   allowed.push_back("c_hat_filter");
+  allowed.push_back("reference_mode");
+  allowed.push_back("reference_filter");
   YamlRejectUnknownKeys(path, root, allowed, "controller");
   std::set<std::string> seen;
   for (const auto& kv : root) {
@@ -241,6 +257,20 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   c.u_max = ReadInputVector(path, root["u_max"], "u_max");
   c.rcond_min = YamlNumber(path, root["rcond_min"], "rcond_min");
   if (root["c_hat_filter"]) c.c_hat_filter = YamlNumber(path, root["c_hat_filter"], "c_hat_filter");
+  if (const YAML::Node mode = root["reference_mode"]) {
+    const std::string text = mode.IsScalar() ? mode.Scalar() : "";
+    if (text == "paper") {
+      c.reference_mode = ReferenceMode::kPaper;
+    } else if (text == "trajectory") {
+      c.reference_mode = ReferenceMode::kTrajectory;
+    } else {
+      throw InputError(YamlWhere(path, mode) + ": reference_mode = '" + text +
+                       "': unknown (allowed: paper, trajectory)");
+    }
+  }
+  if (root["reference_filter"]) {
+    c.reference_filter = YamlNumber(path, root["reference_filter"], "reference_filter");
+  }
 
   std::string why;
   const std::string bad = FirstInvalid(c, &why);
@@ -278,6 +308,12 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
   if (c.c_hat_filter > 0) {
     out << "c_hat_filter: " << FormatDouble(c.c_hat_filter)
         << "   # [s] low-pass time constant on c^ (0: docs/model.md's c^)\n";
+  }
+  out << "reference_mode: " << ReferenceModeName(c.reference_mode)
+      << "   # step 4's target: paper (static equilibrium) or trajectory\n";
+  if (c.reference_filter > 0) {
+    out << "reference_filter: " << FormatDouble(c.reference_filter)
+        << "   # [s] prefilter time constant of the reference's jumps (trajectory mode)\n";
   }
   WriteFileAtomically(path, out.str());
 }

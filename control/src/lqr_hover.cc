@@ -51,7 +51,7 @@ void LqrHover::Reset() {
 }
 
 InputVector LqrHover::Step(double t, const StateVector& x, const OutputVector& w_now,
-                           const OutputVector& w_prev) {
+                           const OutputVector& w_prev, const ReferenceSample& ref) {
   const auto clock_start = std::chrono::steady_clock::now();
   last_ = StepInfo();
   const OutputVector dw = w_now - Output(x_h_);
@@ -71,6 +71,7 @@ InputVector LqrHover::Step(double t, const StateVector& x, const OutputVector& w
       std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   (void)t;
   (void)w_prev;
+  (void)ref;
   return u;
 }
 

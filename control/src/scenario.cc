@@ -164,6 +164,18 @@ OutputVector Scenario::Reference(double t) const {
   return OutputVector(reference[0](t), reference[1](t));
 }
 
+ReferenceSample Scenario::ReferenceTrajectory(double t, double tau) const {
+  ReferenceSample r;
+  for (int i = 0; i < kNy; ++i) {
+    double o[3];
+    reference[i].Eval(t, tau, o);
+    r.w(i) = o[0];
+    r.w_dot(i) = o[1];
+    r.w_ddot(i) = o[2];
+  }
+  return r;
+}
+
 DisturbanceVector Scenario::Disturbance(double t) const {
   return DisturbanceVector(disturbance[0](t), disturbance[1](t));
 }

@@ -24,3 +24,10 @@ rcond_min:   1e-9
 # bounds most of the time (data/scenarios/noise.yaml: RMSE after transient 0.039/0.054 rad with 0,
 # 0.012/0.023 rad with 0.1 s), while fig4/fig5 without noise track the same (within 4 %).
 c_hat_filter: 0.1      # [s]
+# Step 4's target (controller_config.h, rh_lqr.h): `trajectory` follows the reference with its
+# rates and the model's feedforward along it (fig4 RMSE after transient 0.0017/0.0011 rad on the
+# Table I model, `paper` 0.0116/0.0243 rad); `paper` is docs/model.md's algorithm (a static
+# equilibrium with zero rates). The steps and pulses of a reference pass through a critically
+# damped prefilter with this time constant (signal.h) for their derivatives.
+reference_mode: trajectory
+reference_filter: 0.2  # [s]

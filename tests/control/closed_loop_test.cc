@@ -19,12 +19,14 @@ using testing::TempDir;
 
 Scenario Load(const std::string& name) { return LoadScenario(SourcePath("data/scenarios/" + name + ".yaml")); }
 
-// The shipped default with docs/model.md's unfiltered c^ (the paper's algorithm
-// exactly; the regression values below were measured so).
+// The shipped default with docs/model.md's unfiltered c^ and static target
+// (reference_mode: paper): the paper's algorithm exactly; the regression
+// values below were measured so.
 ControllerConfig Config(ControllerType type) {
   ControllerConfig c = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
   c.type = type;
   c.c_hat_filter = 0;
+  c.reference_mode = ReferenceMode::kPaper;
   return c;
 }
 
@@ -154,6 +156,44 @@ TEST(ClosedLoop, FilteredCHatTracksUnderMeasurementNoise) {
   EXPECT_LT(1.5 * bh, ah);
 }
 
+// The trajectory-aware target (reference_mode: trajectory, the shipped
+// default) against the paper's static target, same weights: issue 13's goals
+// as requirements (fig4, fig5 RMSE after the transient <= 0.004 / 0.008 rad)
+// and at least twice better than the paper's mode on each axis on the sine
+// references; on rest_start's steps no worse than the hover-LQR baseline.
+// Measured on the Table I model [rad], trajectory / paper: fig4 0.0017 /
+// 0.0116 (alpha_v), 0.0011 / 0.0243 (alpha_h); fig5 0.0029 / 0.0126,
+// 0.0020 / 0.0234; fast_reference 0.0041 / 0.0293, 0.0028 / 0.0673.
+TEST(ClosedLoop, TrajectoryTargetRemovesTheLag) {
+  const ControllerConfig shipped = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
+  ASSERT_EQ(shipped.reference_mode, ReferenceMode::kTrajectory);
+  ControllerConfig paper = shipped;
+  paper.reference_mode = ReferenceMode::kPaper;
+  ControllerConfig hover = shipped;
+  hover.type = ControllerType::kLqrHover;
+  for (const char* name : {"fig4", "fig5", "fast_reference", "rest_start"}) {
+    const Scenario s = Load(name);
+    auto a = MakeController(shipped, NominalParameters());
+    auto b = MakeController(paper, NominalParameters());
+    auto c = MakeController(hover, NominalParameters());
+    const ClosedLoopResult ra = RunClosedLoop(s, NominalParameters(), *a);
+    const ClosedLoopResult rb = RunClosedLoop(s, NominalParameters(), *b);
+    const ClosedLoopResult rc = RunClosedLoop(s, NominalParameters(), *c);
+    CheckRun(ra, shipped, s.duration);
+    CheckRun(rb, paper, s.duration);
+    CheckRun(rc, hover, s.duration);
+    for (int ch = 0; ch < 2; ++ch) {
+      const double t = RmseAfter(ra, ch, s.transient), p = RmseAfter(rb, ch, s.transient);
+      const double h = RmseAfter(rc, ch, s.transient);
+      std::printf("  %s ch %d: trajectory %.5g, paper %.5g, hover %.5g rad\n", name, ch, t, p, h);
+      EXPECT_LE(t, h) << name << " channel " << ch;
+      if (std::string(name) == "rest_start") continue;
+      EXPECT_LT(2 * t, p) << name << " channel " << ch;
+      if (std::string(name) != "fast_reference") EXPECT_LE(t, ch == 0 ? 0.004 : 0.008) << name;
+    }
+  }
+}
+
 TEST(ClosedLoop, DefaultToleranceAgreesWithTightIntegration) {
   const Scenario s = Load("fig5");
   const ControllerConfig cfg = Config(ControllerType::kRhLqr);
@@ -179,16 +219,21 @@ TEST(ClosedLoop, DefaultToleranceAgreesWithTightIntegration) {
 
 // The closed loop's default integrator (Dormand-Prince 5(4), rtol 1e-7)
 // against the high-accuracy reference (CVODE Adams-Newton, rtol 1e-10) on
-// every shipped scenario, both controllers as shipped (default.yaml): the
-// same status and verdict, and the metrics the verdicts use.
+// every shipped scenario, both controllers as shipped (default.yaml, whose
+// rh_lqr runs the trajectory-aware target) and rh_lqr in the paper's mode:
+// the same status and verdict, and the metrics the verdicts use.
 TEST(ClosedLoop, ExplicitIntegratorMatchesCvodeOnEveryShippedScenario) {
   ControllerConfig cfg = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
-  double worst_spread = 0;
+  const ReferenceMode shipped_mode = cfg.reference_mode;
+  double worst_spread = 0, worst_trajectory = 0;
   for (const char* name : {"fig4", "fig5", "fast_reference", "mismatch15", "noise", "rest_start"}) {
     const Scenario s = Load(name);
     const Parameters plant = s.PlantFrom(s.plant ? *s.plant : NominalParameters());
-    for (ControllerType type : {ControllerType::kRhLqr, ControllerType::kLqrHover}) {
+    for (int variant = 0; variant < 3; ++variant) {
+      const ControllerType type = variant < 2 ? ControllerType::kRhLqr : ControllerType::kLqrHover;
+      const bool paper = variant == 1;
       cfg.type = type;
+      cfg.reference_mode = paper ? ReferenceMode::kPaper : shipped_mode;
       auto ctrl = MakeController(cfg, NominalParameters());
       const ClosedLoopResult fast = RunClosedLoop(s, plant, *ctrl);
       ClosedLoopOptions accurate;
@@ -212,7 +257,8 @@ TEST(ClosedLoop, ExplicitIntegratorMatchesCvodeOnEveryShippedScenario) {
         const double rb = b.metrics.after_transient.channels[ch].rmse;
         const double rc = c.metrics.after_transient.channels[ch].rmse;
         const double rel = std::abs(ra - rb) / rb, spread = std::abs(rc - rb) / rb;
-        worst_spread = std::max(worst_spread, spread);
+        if (paper) worst_spread = std::max(worst_spread, spread);
+        if (type == ControllerType::kRhLqr && !paper) worst_trajectory = std::max(worst_trajectory, rel);
         if (type == ControllerType::kLqrHover) {
           // Measured <= 2.6e-7 relative, max |dy| <= 1.1e-6 rad.
           EXPECT_LE(rel, 1e-4) << name << " channel " << ch;
@@ -228,12 +274,17 @@ TEST(ClosedLoop, ExplicitIntegratorMatchesCvodeOnEveryShippedScenario) {
           // integrator's own error is what the lqr_hover rows above and
           // simulator_test.cc measure; here the verdicts must agree.
           EXPECT_LE(rel, 0.15) << name << " channel " << ch;
+          // The trajectory-aware target keeps the loop away from those
+          // crossings' discrete switching: measured <= 6.6e-7 relative.
+          if (!paper) EXPECT_LE(rel, 1e-4) << name << " channel " << ch << " (trajectory)";
         }
       }
     }
   }
-  // The sensitivity is real (not an artefact of one integrator).
+  // The paper mode's sensitivity is real (not an artefact of one integrator).
   EXPECT_GT(worst_spread, 1e-3);
+  std::printf("  worst relative RMSE difference, trajectory mode: %.3g; paper-mode spread %.3g\n",
+              worst_trajectory, worst_spread);
 }
 
 TEST(ClosedLoop, NoiseIsSeededAndReachesOnlyTheController) {

@@ -91,6 +91,41 @@ TEST(ControllerConfig, ShippedDefaultLoadsAndEqualsDefaultControllerConfig) {
   EXPECT_EQ(c.u_max, d.u_max);
   EXPECT_EQ(c.rcond_min, d.rcond_min);
   EXPECT_EQ(c.c_hat_filter, d.c_hat_filter);
+  EXPECT_EQ(c.reference_mode, d.reference_mode);
+  EXPECT_EQ(c.reference_filter, d.reference_filter);
+}
+
+TEST(ControllerConfig, ReferenceModeIsOptionalCheckedAndSaved) {
+  TempDir dir;
+  const std::string base = ValidText("", "");
+  // Absent: the paper's algorithm.
+  const ControllerConfig a = LoadControllerConfig(dir.Write("a.yaml", base));
+  EXPECT_EQ(a.reference_mode, ReferenceMode::kPaper);
+  EXPECT_EQ(a.reference_filter, 0.0);
+  const ControllerConfig b = LoadControllerConfig(
+      dir.Write("b.yaml", base + "reference_mode: trajectory\nreference_filter: 0.25\n"));
+  EXPECT_EQ(b.reference_mode, ReferenceMode::kTrajectory);
+  EXPECT_EQ(b.reference_filter, 0.25);
+  EXPECT_EQ(LoadControllerConfig(dir.Write("p.yaml", base + "reference_mode: paper\n")).reference_mode,
+            ReferenceMode::kPaper);
+  std::string msg = InputErrorOf(
+      [&] { LoadControllerConfig(dir.Write("c.yaml", base + "reference_mode: smooth\n")); });
+  EXPECT_NE(msg.find("c.yaml:"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("reference_mode = 'smooth'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("paper, trajectory"), std::string::npos) << msg;
+  msg = InputErrorOf(
+      [&] { LoadControllerConfig(dir.Write("d.yaml", base + "reference_filter: -0.5\n")); });
+  EXPECT_NE(msg.find("d.yaml:"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("reference_filter = -0.5"), std::string::npos) << msg;
+  for (const ReferenceMode m : {ReferenceMode::kPaper, ReferenceMode::kTrajectory}) {
+    ControllerConfig c = DefaultControllerConfig();
+    c.reference_mode = m;
+    c.reference_filter = 0.125;
+    SaveControllerConfig(dir.File("s.yaml"), c);
+    const ControllerConfig back = LoadControllerConfig(dir.File("s.yaml"));
+    EXPECT_EQ(back.reference_mode, m);
+    EXPECT_EQ(back.reference_filter, 0.125);
+  }
 }
 
 TEST(ControllerConfig, CHatFilterIsOptionalCheckedAndSaved) {

@@ -18,11 +18,13 @@ namespace {
 
 using testing::MakeScenario;
 
-// The shipped default with docs/model.md's unfiltered c^ (c_hat_filter = 0), so
-// steps 2-4 can be checked against the formulas as written.
+// The shipped default with docs/model.md's unfiltered c^ (c_hat_filter = 0)
+// and step 4 as the paper writes it (reference_mode: paper), so steps 2-4 can
+// be checked against the formulas as written.
 ControllerConfig Default() {
   ControllerConfig c = DefaultControllerConfig();
   c.c_hat_filter = 0;
+  c.reference_mode = ReferenceMode::kPaper;
   return c;
 }
 
@@ -324,28 +326,83 @@ TEST(RhLqr, StepAllocatesNothing) {
   ASSERT_TRUE(r.ok()) << r.message;
   ASSERT_GT(r.counts.rescales, 0);
   ASSERT_GT(r.counts.saturations, 0);
-  for (ControllerType type : {ControllerType::kRhLqr, ControllerType::kLqrHover}) {
+  // The paper's rh_lqr, the trajectory-aware one (with the reference's
+  // derivatives evaluated inside the counted loop, as RunClosedLoop does), the
+  // baseline.
+  for (int variant = 0; variant < 3; ++variant) {
+    const ControllerType type = variant < 2 ? ControllerType::kRhLqr : ControllerType::kLqrHover;
     ControllerConfig cfg = Default();
     cfg.type = type;
+    if (variant == 1) {
+      cfg.reference_mode = ReferenceMode::kTrajectory;
+      cfg.reference_filter = 0.2;
+    }
     auto c = MakeController(cfg, p);
     double sink = 0;
     const long before = testing::HeapAllocations();
     for (int pass = 0; pass < 2; ++pass) {
       c->Reset();
       for (size_t k = 0; k < r.size(); ++k) {
-        const InputVector u = c->Step(r.t[k], r.x_measured[k], r.w[k], r.w[k > 0 ? k - 1 : 0]);
+        const ReferenceSample ref = s.ReferenceTrajectory(r.t[k], cfg.reference_filter);
+        const InputVector u =
+            c->Step(r.t[k], r.x_measured[k], r.w[k], r.w[k > 0 ? k - 1 : 0], ref);
         sink += u.sum();
       }
     }
     const long allocations = testing::HeapAllocations() - before;
-    EXPECT_EQ(allocations, 0) << ControllerTypeName(type);
+    EXPECT_EQ(allocations, 0) << ControllerTypeName(type) << " variant " << variant;
     EXPECT_TRUE(std::isfinite(sink));
-    if (type == ControllerType::kRhLqr) {
+    if (variant == 0) {
       // The replay went through the same events as the recorded run.
       EXPECT_EQ(c->counts().singular_f, r.counts.singular_f);
       EXPECT_GT(c->counts().rescales, 0);
     }
   }
+}
+
+// reference_mode: trajectory. Step 4's target moves with the reference: the
+// same F with A x_s + B u_s + d + c^ = (w_dot, w_ddot, 0, 0) (rates from
+// w_dot, u_s the feedforward that gives the accelerations w_ddot on the
+// linearised model) and C x_s = r with r = w + (w(t - delta) - y^) of ref.w.
+// The paper's mode ignores the derivatives.
+TEST(RhLqr, TrajectoryTargetFollowsTheReference) {
+  const Parameters p = NominalParameters();
+  ControllerConfig cfg = Default();
+  cfg.reference_mode = ReferenceMode::kTrajectory;
+  RhLqr c(cfg, p);
+  ControllerConfig paper_cfg = Default();
+  RhLqr paper(paper_cfg, p);
+  const StateVector x1 = NearHover(p);
+  ReferenceSample r0, r1;
+  r0.w = OutputVector(0.04, -0.08);
+  r0.w_dot = OutputVector(0.06, -0.1);
+  r0.w_ddot = OutputVector(-0.02, 0.03);
+  r1 = r0;
+  r1.w += cfg.delta * r0.w_dot;
+  const InputVector u1 = c.Step(0.0, x1, r0.w, r0.w, r0);
+  EXPECT_EQ(c.internals().r, r0.w);
+  RhLqr paper2(paper_cfg, p);
+  const InputVector up = paper.Step(0.0, x1, r0.w, r0.w, r0);
+  EXPECT_EQ(up, paper2.Step(0.0, x1, r0.w, r0.w)) << "the paper's mode reads no derivatives";
+  EXPECT_GT((u1 - up).norm(), 1e-6) << "the trajectory target differs";
+  Simulator sim(p);
+  sim.Reset(0.0, x1);
+  ASSERT_TRUE(sim.Advance(cfg.delta, u1, DisturbanceFn()).ok());
+  const StateVector x2 = sim.state();
+  c.Step(cfg.delta, x2, r1.w, r0.w, r1);
+  const RhLqr::Internals& in = c.internals();
+  ASSERT_TRUE(in.regular);
+  EXPECT_LT((in.r - (r1.w + (r0.w - Output(x1)))).norm(), 1e-15);
+  StateVector xdot = StateVector::Zero();
+  xdot.head<kNy>() = r1.w_dot;
+  xdot.segment<kNy>(2) = r1.w_ddot;
+  const StateVector residual = in.A * in.x_s + in.B * in.u_s + in.d + in.c_hat - xdot;
+  EXPECT_LT(residual.cwiseAbs().maxCoeff(), 1e-9) << residual.transpose();
+  EXPECT_LT((Output(in.x_s) - (in.r - in.v_hat)).norm(), 1e-12);
+  // The target's rates are the reference's (up to c^'s rows 0, 1: the
+  // one-interval difference of the angles minus the rates).
+  EXPECT_LT((in.x_s.segment<kNy>(2) - (r1.w_dot - in.c_hat.head<kNy>())).norm(), 1e-12);
+  EXPECT_GT(in.x_s.segment<kNy>(2).norm(), 0.05);
 }
 
 // ---- the baseline -----------------------------------------------------------

@@ -103,6 +103,88 @@ TEST(Scenario, EveryTermType) {
   EXPECT_NEAR(s.InitialState(p)(kOmegaM), 119.58, 0.01);
 }
 
+// Signal::Eval: analytic derivatives of sines, the closed-form prefilter of
+// jumps (signal.h), checked against central differences of the value and
+// against the filter's defining ODE tau^2 y'' + 2 tau y' + y = raw.
+TEST(Signal, EvalDerivatives) {
+  SignalTerm sine;
+  sine.type = SignalTermType::kSine;
+  sine.amplitude = 0.5;
+  sine.period = 30;
+  sine.phase = 0.3;
+  sine.offset = 0.1;
+  SignalTerm square;
+  square.type = SignalTermType::kSquare;
+  square.amplitude = 0.2;
+  square.period = 4;
+  square.phase = 1.0;
+  SignalTerm pulse;
+  pulse.type = SignalTermType::kPulse;
+  pulse.amplitude = -0.3;
+  pulse.start = 5;
+  pulse.width = 2;
+  SignalTerm zoh;
+  zoh.type = SignalTermType::kCsv;
+  zoh.linear = false;
+  zoh.table_t = {0, 1.5, 3.2};
+  zoh.table_v = {0.0, 0.4, -0.1};
+  SignalTerm lin = zoh;
+  lin.linear = true;
+  const double tau = 0.2, h = 1e-5;
+  for (const SignalTerm& term : {sine, testing::Step(0.3, 2.0), square, pulse, zoh}) {
+    double o[3], op[3], om[3];
+    for (double t : {0.5, 2.05, 2.4, 3.0, 5.3, 6.1, 7.7, 9.0}) {
+      term.Eval(t, tau, o);
+      term.Eval(t + h, tau, op);
+      term.Eval(t - h, tau, om);
+      // Away from a jump (none within h of these t).
+      EXPECT_NEAR(o[1], (op[0] - om[0]) / (2 * h), 1e-6) << SignalTermTypeName(term.type) << " t " << t;
+      EXPECT_NEAR(o[2], (op[1] - om[1]) / (2 * h), 1e-4) << SignalTermTypeName(term.type) << " t " << t;
+      if (term.type != SignalTermType::kSine) {
+        EXPECT_NEAR(tau * tau * o[2] + 2 * tau * o[1] + o[0], term(t), 1e-12)
+            << SignalTermTypeName(term.type) << " t " << t;
+      }
+    }
+  }
+  // The prefilter is continuous at a jump and settles on the raw value.
+  double o[3];
+  testing::Step(0.3, 2.0).Eval(2.0, tau, o);
+  EXPECT_NEAR(o[0], 0.0, 1e-15);
+  EXPECT_NEAR(o[1], 0.0, 1e-15);
+  EXPECT_NEAR(o[2], 0.3 / (tau * tau), 1e-12);
+  testing::Step(0.3, 2.0).Eval(2.0 + 50 * tau, tau, o);
+  EXPECT_EQ(o[0], 0.3);
+  EXPECT_EQ(o[1], 0.0);
+  // tau = 0: the raw value, no derivatives; a jump at t <= 0 has settled.
+  testing::Step(0.3, 2.0).Eval(2.1, 0, o);
+  EXPECT_EQ(o[0], 0.3);
+  EXPECT_EQ(o[1], 0.0);
+  testing::Step(0.3, 0.0).Eval(0.05, tau, o);
+  EXPECT_EQ(o[0], 0.3);
+  // A linear table: the segment's slope.
+  lin.Eval(2.0, tau, o);
+  EXPECT_NEAR(o[0], 0.4 - 0.5 * (0.5 / 1.7), 1e-15);
+  EXPECT_NEAR(o[1], -0.5 / 1.7, 1e-15);
+  EXPECT_EQ(o[2], 0.0);
+  lin.Eval(4.0, tau, o);
+  EXPECT_EQ(o[1], 0.0);
+  // Scenario::ReferenceTrajectory sums the terms per channel.
+  Scenario s = testing::MakeScenario("d", 10, StateVector::Zero());
+  s.reference[0] = Signal({sine});
+  s.reference[1] = Signal({testing::Step(0.3, 2.0), pulse});
+  const ReferenceSample r = s.ReferenceTrajectory(5.5, tau);
+  double a[3], b[3], c[3];
+  sine.Eval(5.5, tau, a);
+  testing::Step(0.3, 2.0).Eval(5.5, tau, b);
+  pulse.Eval(5.5, tau, c);
+  EXPECT_EQ(r.w(0), a[0]);
+  EXPECT_EQ(r.w_dot(0), a[1]);
+  EXPECT_EQ(r.w_ddot(0), a[2]);
+  EXPECT_EQ(r.w(1), b[0] + c[0]);
+  EXPECT_EQ(r.w_dot(1), b[1] + c[1]);
+  EXPECT_EQ(r.w_ddot(1), b[2] + c[2]);
+}
+
 TEST(Scenario, OptionalNoisePlantThresholds) {
   TempDir dir;
   SaveParameters(dir.File("plant.yaml"), NominalParameters());

@@ -17,6 +17,7 @@
 #include "trms/controller_config.h"
 #include "trms/model.h"
 #include "trms/parameters.h"
+#include "trms/reference.h"
 
 namespace trms {
 
@@ -70,9 +71,22 @@ class Controller {
   virtual void Reset() = 0;
 
   // One sample at time t [s]: x the measured state, w_now = w(t),
-  // w_prev = w(t - delta) (w(0) at t = 0). Returns u within [u_min, u_max].
+  // w_prev = w(t - delta) (w(0) at t = 0), `ref` the reference with its
+  // derivatives for the trajectory-aware target (reference.h; RunClosedLoop
+  // passes Scenario::ReferenceTrajectory(t, config().reference_filter)). Only
+  // rh_lqr with `reference_mode: trajectory` reads `ref`; the paper's
+  // algorithm and the baseline use w_now and w_prev. Returns u within
+  // [u_min, u_max].
   virtual InputVector Step(double t, const StateVector& x, const OutputVector& w_now,
-                           const OutputVector& w_prev) = 0;
+                           const OutputVector& w_prev, const ReferenceSample& ref) = 0;
+  // The same with ref = {w_now, 0, 0} (a reference whose derivatives are
+  // unknown: the trajectory-aware target then has zero rates).
+  InputVector Step(double t, const StateVector& x, const OutputVector& w_now,
+                   const OutputVector& w_prev) {
+    ReferenceSample ref;
+    ref.w = w_now;
+    return Step(t, x, w_now, w_prev, ref);
+  }
 
   const StepInfo& last_step() const { return last_; }
   const EventCounts& counts() const { return counts_; }

@@ -18,6 +18,13 @@
 //                                # low-pass on step 2's c^ (an extension: 0 is docs/model.md's
 //                                # algorithm exactly). c^ = (x - x^)/delta - f divides the
 //                                # measurement noise by delta; see rh_lqr.h
+//   reference_mode: trajectory   # optional, default paper: step 4's target. paper = docs/model.md's
+//                                # static equilibrium (zero rates); trajectory = the target follows
+//                                # the reference, its rates and the model's feedforward (rh_lqr.h)
+//   reference_filter: 0.2        # optional, [s], default 0, in [0, 1000]: time constant of the
+//                                # critically damped prefilter on the reference's jumps (steps,
+//                                # pulses, square waves, zoh tables; signal.h) whose derivatives
+//                                # trajectory mode uses; 0: jumps unfiltered (zero derivatives)
 //   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
 //     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi]
 //
@@ -47,6 +54,13 @@ namespace trms {
 enum class ControllerType { kRhLqr, kLqrHover };
 const char* ControllerTypeName(ControllerType t);  // "rh_lqr", "lqr_hover"
 
+// How rh_lqr's step 4 builds its target (rh_lqr.h).
+enum class ReferenceMode {
+  kPaper,       // docs/model.md step 4: a static equilibrium (zero rates) at r
+  kTrajectory,  // the target follows the reference, its rates and the model's feedforward
+};
+const char* ReferenceModeName(ReferenceMode m);  // "paper", "trajectory"
+
 struct ControllerConfig {
   ControllerType type = ControllerType::kRhLqr;
   double delta = 0.01;  // [s]
@@ -61,6 +75,8 @@ struct ControllerConfig {
   InputVector u_max = InputVector(0.03, 0.01);    // [N m]
   double rcond_min = 1e-9;
   double c_hat_filter = 0.0;  // [s]; 0: docs/model.md's unfiltered c^
+  ReferenceMode reference_mode = ReferenceMode::kPaper;
+  double reference_filter = 0.0;  // [s] prefilter time constant of the reference's jumps
 
   // Every domain condition of the file format above; `why` names the first
   // field that fails and its value.

@@ -38,8 +38,9 @@ class LqrHover : public Controller {
 
   ControllerType type() const override { return ControllerType::kLqrHover; }
   void Reset() override;
+  using Controller::Step;
   InputVector Step(double t, const StateVector& x, const OutputVector& w_now,
-                   const OutputVector& w_prev) override;
+                   const OutputVector& w_prev, const ReferenceSample& ref) override;
 
   const Eigen::Matrix<double, kNu, kNx>& gain() const { return K_; }
   const StateVector& hover_state() const { return x_h_; }

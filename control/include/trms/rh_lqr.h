@@ -53,6 +53,19 @@
 //  * r at the first sample: y^ = 0 is not a measurement (step 1), so the
 //    correction [w(t - delta) - y^] is 0 there (as c^ is): r = w(0).
 //  * R_min and R_max bound the scale factor of R (controller_config.h).
+//  * Trajectory-aware target (an extension, controller key `reference_mode:
+//    trajectory`; `paper`, the default of ControllerConfig, is step 4 as
+//    above, bit for bit). Step 4's target is an equilibrium with zero rates
+//    while the reference moves, so the LQR pulls the rates to 0 and the yaw
+//    lags on every slope. In trajectory mode Step's `ref` (reference.h: w and
+//    its first two derivatives, the jumps prefiltered with time constant
+//    reference_filter) enters step 4:
+//      rhs_x = (dw/dt, d2w/dt2, 0, 0) - d - c^,   rhs_y = r - v^,
+//      r = ref.w(t) + [ref.w(t - delta) - y^]   (r = ref.w(0) at the first sample)
+//    i.e. A x_s + B u_s + d + c^ = x_s' along the reference: x_s carries the
+//    reference's rates and u_s is the feedforward of its accelerations on
+//    the model linearised at x (the rotor speeds quasi-steady). The same F,
+//    factorisation and singularity test; steps 5-8 unchanged.
 //  * Measurement noise (an extension, off by default). c^ is a one-sample
 //    finite difference, so noise of size sigma on x enters c^, and through
 //    step 4 u_s, as ~sigma/delta: with 1 mrad on the angles at delta = 0.01 s
@@ -94,8 +107,9 @@ class RhLqr : public Controller {
 
   ControllerType type() const override { return ControllerType::kRhLqr; }
   void Reset() override;
+  using Controller::Step;
   InputVector Step(double t, const StateVector& x, const OutputVector& w_now,
-                   const OutputVector& w_prev) override;
+                   const OutputVector& w_prev, const ReferenceSample& ref) override;
 
   // The quantities of the last Step (for tests and diagnostics). Steps 2-4
   // fields are valid when `regular` (F was not singular), X and K when the
@@ -153,6 +167,7 @@ class RhLqr : public Controller {
   StateMatrix X0_ = StateMatrix::Zero();
   StateVector c_filtered_ = StateVector::Zero();  // low-passed c^ (config c_hat_filter > 0)
   bool have_c_ = false;
+  OutputVector w_ref_prev_ = OutputVector::Zero();  // the last sample's ref.w (trajectory mode)
 
   // Workspace.
   Internals in_;

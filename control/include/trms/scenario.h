@@ -36,6 +36,7 @@
 
 #include "trms/model.h"
 #include "trms/parameters.h"
+#include "trms/reference.h"
 #include "trms/signal.h"
 
 namespace trms {
@@ -73,6 +74,9 @@ struct Scenario {
   std::vector<Threshold> thresholds;  // in file order
 
   OutputVector Reference(double t) const;
+  // w(t) and its derivatives for the trajectory-aware target (reference.h),
+  // the jumps prefiltered with time constant tau >= 0 [s] (signal.h, Eval).
+  ReferenceSample ReferenceTrajectory(double t, double tau) const;
   DisturbanceVector Disturbance(double t) const;
   // x0 for a plant with parameters p (hover and rest depend on them). Throws
   // InputError when x0 is `hover` and p has no hover equilibrium.

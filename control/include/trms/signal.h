@@ -27,6 +27,23 @@
 // Intervals are half-open [start, end), so a pulse on [15, 17) ends exactly at
 // 17 s. Evaluation allocates nothing (the closed loop calls it inside the
 // integrator's right-hand side).
+//
+// Derivatives (Eval, for the trajectory-aware target of rh_lqr.h): a signal
+// and its first two time derivatives, with a prefilter time constant tau >= 0
+// for the terms that jump. Constants and sines are smooth: their value and
+// derivatives are analytic (tau plays no part). Every jump of J at a time
+// T > 0 (steps, both edges of a pulse, the switches of a square wave, the rows
+// of a `zoh` table) passes through the critically damped second-order
+// prefilter 1/(tau s + 1)^2, started at rest on the signal's value at t = 0
+// (jumps at T <= 0 have settled). With sigma = (t - T)/tau its response is,
+// in closed form, for t >= T:
+//   value  J [1 - (1 + sigma) e^-sigma],  rate  J sigma e^-sigma / tau,
+//   second derivative  J (1 - sigma) e^-sigma / tau^2
+// (nothing before T; jumps more than 40 tau ago are taken as settled, and a
+// square wave sums at most its 10000 latest switches). tau = 0: the raw
+// value, derivatives 0. A `linear` table's derivative is the slope of the
+// segment containing t (0 before the first and after the last row), its
+// second derivative 0.
 #pragma once
 
 #include <string>
@@ -53,6 +70,8 @@ struct SignalTerm {
   std::vector<double> table_t, table_v;
 
   double operator()(double t) const;
+  // out[0..2]: the (prefiltered) value and its first two derivatives at t.
+  void Eval(double t, double tau, double out[3]) const;
 };
 
 class Signal {
@@ -60,6 +79,8 @@ class Signal {
   Signal() = default;
   explicit Signal(std::vector<SignalTerm> terms) : terms_(std::move(terms)) {}
   double operator()(double t) const;  // the sum of the terms; 0 with no terms
+  // The sum of the terms' Eval: value, rate, second derivative.
+  void Eval(double t, double tau, double out[3]) const;
   const std::vector<SignalTerm>& terms() const { return terms_; }
   bool empty() const { return terms_.empty(); }
 
