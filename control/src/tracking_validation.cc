@@ -199,7 +199,14 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
     }
   }
 
-  // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested / 1 baseline).
+  // The paper's algorithm beside a tested rh_lqr in another reference mode.
+  const bool with_paper = config.type == ControllerType::kRhLqr &&
+                          config.reference_mode != ReferenceMode::kPaper;
+  ControllerConfig paper = config;
+  paper.reference_mode = ReferenceMode::kPaper;
+
+  // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested /
+  // 1 baseline / 2 paper).
   struct Job {
     size_t scenario;
     int plant;  // -1: nominal
@@ -209,6 +216,7 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   const int nc = with_baseline ? 2 : 1;
   for (size_t s = 0; s < scenarios.size(); ++s) {
     for (int c = 0; c < nc; ++c) jobs.push_back({s, -1, c});
+    if (with_paper) jobs.push_back({s, -1, 2});
     for (int i = 0; i < options.monte_carlo; ++i) {
       for (int c = 0; c < nc; ++c) jobs.push_back({s, i, c});
     }
@@ -235,9 +243,11 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                       : sc.PlantFrom(DrawPlant(*options.distribution, options.seed,
                                                static_cast<uint64_t>(job.plant))
                                          .params);
-    const ControllerConfig& cfg = job.controller == 0 ? config : baseline;
+    const ControllerConfig& cfg =
+        job.controller == 0 ? config : job.controller == 1 ? baseline : paper;
     std::unique_ptr<Controller> ctrl = MakeController(cfg, model);
     ClosedLoopResult r = RunClosedLoop(sc, plant, *ctrl, options.closed_loop);
+    if (job.controller == 2) r.controller = kPaperControllerName;
     results[j].summary = SummarizeRun(sc, cfg, r);
     const bool keep = job.plant < 0 || options.keep_monte_carlo_traces;
     if (keep) {
@@ -264,7 +274,8 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Job& job = jobs[j];
     ScenarioValidation& sv = report.scenarios[job.scenario];
-    ControllerValidation& cv = job.controller == 0 ? sv.tested : sv.baseline;
+    ControllerValidation& cv =
+        job.controller == 0 ? sv.tested : job.controller == 1 ? sv.baseline : sv.paper;
     if (job.plant < 0) {
       cv.traces = std::move(results[j].traces);
       cv.run = results[j].summary;

@@ -101,7 +101,7 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
     s["duration"] = sv.scenario.duration;
     s["transient"] = sv.scenario.transient;
     s["passed"] = sv.passed;
-    for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
       nlohmann::json c = RunJson(cv->run);
       if (cv->monte_carlo) c["monte_carlo"] = MonteCarloJson(*cv->monte_carlo);
@@ -148,8 +148,14 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
      << ControllerTypeName(report.config.type) << "), baseline `lqr_hover` on the weights of `"
      << (report.options.baseline_source.empty() ? report.controller_source
                                                 : report.options.baseline_source)
-     << "` with the same input bounds. "
-     << "Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
+     << "` with the same input bounds"
+     << (report.config.type == ControllerType::kRhLqr &&
+                 report.config.reference_mode != ReferenceMode::kPaper
+             ? std::string(", and `rh_lqr_paper`: the same controller file in `reference_mode: "
+                           "paper` (the seed paper's static target; for comparison, not part of "
+                           "the verdict)")
+             : std::string())
+     << ". Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
      << Fmt(report.wall_time_s, 3) << " s on " << report.threads << " thread(s).\n\n";
   if (!report.baseline_failure.empty()) {
     md << "**Baseline failed**: " << report.baseline_failure << " (no baseline runs).\n\n";
@@ -159,7 +165,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
         "| rescales | saturations | singular F | CARE fallbacks | step median / p99 [µs] | verdict |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& sv : report.scenarios) {
-    for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
       const RunSummary& r = cv->run;
       if (r.controller.empty()) continue;
       auto m = [&](const char* metric, const char* ch) { return Fmt(*MetricValue(r, metric, ch)); };
@@ -187,7 +193,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
     md << "Scenario `" << sv.scenario.source << "`, plant: " << sv.plant_source << ", "
        << Fmt(sv.scenario.duration) << " s, transient " << Fmt(sv.scenario.transient) << " s.\n\n";
     std::vector<std::pair<std::string, const ClosedLoopResult*>> traces;
-    for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
       const std::string path = file("traces_" + name + "_" + cv->run.controller + ".csv");
       WriteTraces(path, cv->traces);

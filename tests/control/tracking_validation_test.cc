@@ -38,6 +38,15 @@ TEST(Validation, MetricValueNamesAndValues) {
   ASSERT_EQ(run.status, ClosedLoopStatus::kSuccess) << run.failure;
   EXPECT_EQ(run.controller, "rh_lqr");
   EXPECT_EQ(r.scenarios[0].baseline.run.controller, "lqr_hover");
+  // The shipped controller runs the trajectory-aware target: the paper's
+  // mode of the same file is reported beside it, on the same scenario.
+  ASSERT_EQ(cfg.reference_mode, ReferenceMode::kTrajectory);
+  const RunSummary& paper = r.scenarios[0].paper.run;
+  EXPECT_EQ(paper.controller, "rh_lqr_paper");
+  ASSERT_EQ(paper.status, ClosedLoopStatus::kSuccess) << paper.failure;
+  EXPECT_NE(*MetricValue(paper, "rmse_after_transient", "alpha_h"),
+            *MetricValue(run, "rmse_after_transient", "alpha_h"));
+  EXPECT_EQ(r.scenarios[0].paper.traces.controller, "rh_lqr_paper");
   const double rmse = *MetricValue(run, "rmse_after_transient", "alpha_v");
   EXPECT_DOUBLE_EQ(rmse, run.metrics.after_transient.channels[0].rmse);
   EXPECT_GT(rmse, 0.0);
@@ -48,7 +57,7 @@ TEST(Validation, MetricValueNamesAndValues) {
   EXPECT_TRUE(MetricValue(run, "step_time", "p99").has_value());
   // JSON has the interface keys.
   const nlohmann::json j = ValidationReportToJson(r);
-  for (const char* c : {"rh_lqr", "lqr_hover"}) {
+  for (const char* c : {"rh_lqr", "rh_lqr_paper", "lqr_hover"}) {
     for (const char* m : {"rmse", "rmse_after_transient", "max_abs_error_after_transient"}) {
       for (const char* ch : {"alpha_v", "alpha_h"}) {
         EXPECT_TRUE(j["scenarios"]["short"][c][m][ch].is_number()) << c << " " << m << " " << ch;
@@ -56,6 +65,21 @@ TEST(Validation, MetricValueNamesAndValues) {
     }
     EXPECT_TRUE(j["scenarios"]["short"][c]["passed"].is_boolean());
   }
+}
+
+// A tested controller already in the paper's mode gets no second paper run.
+TEST(Validation, NoPaperEntryForAPaperModeController) {
+  TempDir dir;
+  const Scenario sc = Short(kShortFig4, dir);
+  ControllerConfig cfg = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
+  cfg.reference_mode = ReferenceMode::kPaper;
+  ValidationOptions o;
+  o.threads = 1;
+  const ValidationReport r = RunValidation(NominalParameters(), cfg, {sc}, o);
+  EXPECT_TRUE(r.scenarios[0].paper.run.controller.empty());
+  const nlohmann::json j = ValidationReportToJson(r);
+  EXPECT_FALSE(j["scenarios"]["short"].contains("rh_lqr_paper"));
+  EXPECT_TRUE(j["scenarios"]["short"].contains("rh_lqr"));
 }
 
 TEST(Validation, ImpossibleThresholdFailsWithTheMetricNamed) {
@@ -126,7 +150,7 @@ TEST(Validation, MonteCarloIndependentOfThreadCount) {
     j.erase("wall_time_s");
     j.erase("threads");
     for (auto& [name, s] : j["scenarios"].items()) {
-      for (const char* c : {"rh_lqr", "lqr_hover"}) {
+      for (const char* c : {"rh_lqr", "rh_lqr_paper", "lqr_hover"}) {
         s[c].erase("wall_time_s");
         s[c].erase("step_time_s");
       }

@@ -1,6 +1,7 @@
 // Tracking validation (`trms validate`): each scenario in closed loop with the
 // controller under test and, side by side, the hover-LQR baseline with the
-// same bounds; metrics per channel over the whole run and after the
+// same bounds (and, when the tested rh_lqr uses `reference_mode: trajectory`,
+// the same file in the paper's mode as `rh_lqr_paper`); metrics per channel over the whole run and after the
 // scenario's transient; a pass/fail verdict from the scenario's thresholds;
 // optionally a Monte-Carlo over plants drawn from an identification's
 // uncertainty. The outputs (report.json, traces, plots, report.md) are
@@ -39,6 +40,8 @@ inline constexpr const char* kInputMetricNames[] = {"effort", "share_on_bound"};
 inline constexpr const char* kCountMetricNames[] = {"rescales", "saturations", "singular_f",
                                                     "care_fallbacks"};
 inline constexpr const char* kAfterTransientSuffix = "_after_transient";
+// The report name of the tested rh_lqr run in `reference_mode: paper`.
+inline constexpr const char* kPaperControllerName = "rh_lqr_paper";
 
 struct ValidationOptions {
   std::optional<Parameters> plant;   // --plant: overrides every scenario's plant
@@ -110,6 +113,11 @@ struct ScenarioValidation {
   Scenario scenario;
   std::string plant_source;  // "model", the scenario's plant file, or --plant
   ControllerValidation tested;    // the controller of the controller file
+  // The same rh_lqr file with `reference_mode: paper` (the seed paper's
+  // algorithm, docs/model.md), reported as `rh_lqr_paper` beside the tested
+  // controller when that runs another reference mode; nominal plant only (no
+  // Monte-Carlo); not part of the verdict. Empty (run.controller "") otherwise.
+  ControllerValidation paper;
   ControllerValidation baseline;  // lqr_hover with the same bounds
   bool passed = false;
 };
