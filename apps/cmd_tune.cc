@@ -83,6 +83,11 @@ int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r, std::ostream& out
               "(%s)\n",
               r.start_cost, r.best_cost, r.improvement_percent,
               static_cast<long long>(r.evaluations), r.wall_seconds, r.stop_reason.c_str());
+  Print(out, "  failed candidates: %lld of %lld (%.1f %%)\n",
+        static_cast<long long>(r.failed_evaluations), static_cast<long long>(r.evaluations),
+        r.evaluations > 0 ? 100.0 * static_cast<double>(r.failed_evaluations) /
+                                static_cast<double>(r.evaluations)
+                          : 0.0);
   auto rmse = [](const ScenarioCost& s, int ch) {
     if (!s.ok) return std::string("failed");
     char buf[32];

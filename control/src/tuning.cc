@@ -28,6 +28,8 @@ double Unlerp(double lo, double hi, double v) { return (v - lo) / (hi - lo); }
 TuningBounds::TuningBounds() {
   for (int i = 0; i < kNx; ++i) log10_q_lower[i] = log10_q_upper[i] = kNaN;
   for (int i = 0; i < kNu; ++i) log10_r_lower[i] = log10_r_upper[i] = kNaN;
+  log10_r_min_lower = log10_r_min_upper = log10_r_max_lower = log10_r_max_upper = kNaN;
+  c_hat_filter_lower = c_hat_filter_upper = reference_filter_lower = reference_filter_upper = kNaN;
 }
 
 void TuningBounds::Resolve(const ControllerConfig& start) {
@@ -41,6 +43,17 @@ void TuningBounds::Resolve(const ControllerConfig& start) {
     if (std::isnan(log10_r_lower[i])) log10_r_lower[i] = r - 3;
     if (std::isnan(log10_r_upper[i])) log10_r_upper[i] = r + 3;
   }
+  auto fill = [](double* v, double value) {
+    if (std::isnan(*v)) *v = value;
+  };
+  fill(&log10_r_min_lower, std::min(-1.0, std::log10(start.R_min)));
+  fill(&log10_r_min_upper, 0.0);
+  fill(&log10_r_max_lower, 0.0);
+  fill(&log10_r_max_upper, std::max(2.0, std::log10(start.R_max)));
+  fill(&c_hat_filter_lower, 0.0);
+  fill(&c_hat_filter_upper, std::max(0.5, 2 * start.c_hat_filter));
+  fill(&reference_filter_lower, 0.0);
+  fill(&reference_filter_upper, std::max(0.5, 2 * start.reference_filter));
 }
 
 bool TuningBounds::IsValid(std::string* why) const {
@@ -79,6 +92,29 @@ bool TuningBounds::IsValid(std::string* why) const {
     return fail("tuning bounds: gamma: need 1 < lower < upper, got [" +
                 FormatDouble(gamma_lower) + ", " + FormatDouble(gamma_upper) + "]");
   }
+  auto range = [](double lo, double hi) {
+    return "[" + FormatDouble(lo) + ", " + FormatDouble(hi) + "]";
+  };
+  if (!(log10_r_min_lower >= -300 && log10_r_min_lower < log10_r_min_upper &&
+        log10_r_min_upper <= 0)) {
+    return fail("tuning bounds: R_min: need 0 < lower < upper <= 1, got " +
+                range(std::pow(10, log10_r_min_lower), std::pow(10, log10_r_min_upper)));
+  }
+  if (!(log10_r_max_lower >= 0 && log10_r_max_lower < log10_r_max_upper &&
+        log10_r_max_upper <= 300)) {
+    return fail("tuning bounds: R_max: need 1 <= lower < upper <= 1e300, got " +
+                range(std::pow(10, log10_r_max_lower), std::pow(10, log10_r_max_upper)));
+  }
+  if (!(c_hat_filter_lower >= 0 && c_hat_filter_lower < c_hat_filter_upper &&
+        c_hat_filter_upper <= 1e3)) {
+    return fail("tuning bounds: c_hat_filter: need 0 <= lower < upper <= 1000 s, got " +
+                range(c_hat_filter_lower, c_hat_filter_upper));
+  }
+  if (!(reference_filter_lower >= 0 && reference_filter_lower < reference_filter_upper &&
+        reference_filter_upper <= 1e3)) {
+    return fail("tuning bounds: reference_filter: need 0 <= lower < upper <= 1000 s, got " +
+                range(reference_filter_lower, reference_filter_upper));
+  }
   return true;
 }
 
@@ -87,7 +123,9 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
   if (!root.IsMap() || !root["tuning"]) return;
   const YAML::Node t = root["tuning"];
   if (!t.IsMap()) throw InputError(YamlWhere(path, t) + ": tuning: expected a map of bounds");
-  YamlRejectUnknownKeys(path, t, {"Q_lower", "Q_upper", "R_lower", "R_upper", "mu", "gamma"},
+  YamlRejectUnknownKeys(path, t,
+                        {"Q_lower", "Q_upper", "R_lower", "R_upper", "mu", "gamma", "R_min",
+                         "R_max", "c_hat_filter", "reference_filter"},
                         "tuning");
   auto list = [&](const char* key, size_t n) {
     std::vector<double> v = YamlNumbers(path, t[key], std::string("tuning.") + key);
@@ -122,6 +160,30 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
     b->gamma_lower = v[0];
     b->gamma_upper = v[1];
   }
+  // R_min, R_max are searched in log10: their bounds must be > 0 (the ranges
+  // are checked by TuningBounds::IsValid).
+  auto log_pair = [&](const char* key, double* lo, double* hi) {
+    if (!t[key]) return;
+    const std::vector<double> v = list(key, 2);
+    for (size_t i = 0; i < 2; ++i) {
+      if (!(v[i] > 0)) {
+        throw InputError(YamlWhere(path, t[key]) + ": tuning." + key + "[" + std::to_string(i) +
+                         "] = " + FormatDouble(v[i]) + ": must be > 0 (searched in log scale)");
+      }
+    }
+    *lo = std::log10(v[0]);
+    *hi = std::log10(v[1]);
+  };
+  log_pair("R_min", &b->log10_r_min_lower, &b->log10_r_min_upper);
+  log_pair("R_max", &b->log10_r_max_lower, &b->log10_r_max_upper);
+  auto pair = [&](const char* key, double* lo, double* hi) {
+    if (!t[key]) return;
+    const std::vector<double> v = list(key, 2);
+    *lo = v[0];
+    *hi = v[1];
+  };
+  pair("c_hat_filter", &b->c_hat_filter_lower, &b->c_hat_filter_upper);
+  pair("reference_filter", &b->reference_filter_lower, &b->reference_filter_upper);
 }
 
 bool TuningOptions::IsValid(std::string* why) const {
@@ -131,7 +193,7 @@ bool TuningOptions::IsValid(std::string* why) const {
   };
   if (!bounds.IsValid(why)) return false;
   if (budget < 1) return fail("`budget` must be >= 1 evaluation, got " + std::to_string(budget));
-  const int lambda = population > 0 ? population : 4 + static_cast<int>(3 * std::log(kNumTuned));
+  const int lambda = population > 0 ? population : kDefaultTuningPopulation;
   if (budget < lambda) {
     return fail("`budget` " + std::to_string(budget) + " is below one generation (" +
                 std::to_string(lambda) + " candidates)");
@@ -167,6 +229,12 @@ ControllerConfig ConfigFromDecision(const ControllerConfig& start, const TuningB
   c.R = sr.asDiagonal() * start.R * sr.asDiagonal();
   c.mu = Lerp(b.mu_lower, b.mu_upper, z(8));
   c.gamma = Lerp(b.gamma_lower, b.gamma_upper, z(9));
+  // Clamped: 10^0 may round off 1 by an ulp.
+  c.R_min = std::min(1.0, std::pow(10.0, Lerp(b.log10_r_min_lower, b.log10_r_min_upper, z(10))));
+  c.R_max = std::max(1.0, std::pow(10.0, Lerp(b.log10_r_max_lower, b.log10_r_max_upper, z(11))));
+  c.c_hat_filter = std::max(0.0, Lerp(b.c_hat_filter_lower, b.c_hat_filter_upper, z(12)));
+  c.reference_filter =
+      std::max(0.0, Lerp(b.reference_filter_lower, b.reference_filter_upper, z(13)));
   return c;
 }
 
@@ -180,6 +248,10 @@ Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds
   }
   z(8) = Unlerp(b.mu_lower, b.mu_upper, c.mu);
   z(9) = Unlerp(b.gamma_lower, b.gamma_upper, c.gamma);
+  z(10) = Unlerp(b.log10_r_min_lower, b.log10_r_min_upper, std::log10(c.R_min));
+  z(11) = Unlerp(b.log10_r_max_lower, b.log10_r_max_upper, std::log10(c.R_max));
+  z(12) = Unlerp(b.c_hat_filter_lower, b.c_hat_filter_upper, c.c_hat_filter);
+  z(13) = Unlerp(b.reference_filter_lower, b.reference_filter_upper, c.reference_filter);
   return z.cwiseMax(0.0).cwiseMin(1.0);
 }
 
@@ -327,7 +399,7 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
       EvaluateTuningObjective(model, start_in, scenarios, plants, options, &result.start_metrics);
 
   CmaesOptions co;
-  co.lambda = options.population;
+  co.lambda = options.population > 0 ? options.population : kDefaultTuningPopulation;
   co.sigma0 = options.sigma0;
   co.lower.assign(kNumTuned, 0.0);
   co.upper.assign(kNumTuned, 1.0);
@@ -355,6 +427,10 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
     const std::vector<Eigen::VectorXd>& xs = cma.Ask();
     const std::vector<double> costs = eval(xs);
     TRMS_DEMAND(costs.size() == xs.size());
+    int failed = 0;
+    for (const double c : costs) failed += c >= kFailurePenalty ? 1 : 0;
+    result.failed_evaluations += failed;
+    result.failed_per_generation.push_back(failed);
     for (size_t i = 0; i < costs.size(); ++i) {
       if (costs[i] < best) {
         best = costs[i];

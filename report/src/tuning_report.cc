@@ -1,5 +1,6 @@
 #include "trms/tuning_report.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -20,6 +21,11 @@ nlohmann::json ControllerJson(const ControllerConfig& c) {
   j["R_diagonal"] = r;
   j["mu"] = c.mu;
   j["gamma"] = c.gamma;
+  j["R_min"] = c.R_min;
+  j["R_max"] = c.R_max;
+  j["c_hat_filter"] = c.c_hat_filter;
+  j["reference_mode"] = ReferenceModeName(c.reference_mode);
+  j["reference_filter"] = c.reference_filter;
   return j;
 }
 
@@ -51,11 +57,19 @@ nlohmann::json TuningResultToJson(const TuningResult& r) {
   j["evaluations"] = r.evaluations;
   j["wall_seconds"] = r.wall_seconds;
   j["stop_reason"] = r.stop_reason;
+  // Candidates whose closed loop failed (diverged, CVODE failure, invalid):
+  // how much of the budget the search spent on failures.
+  const int64_t searched = std::max<int64_t>(1, r.evaluations);
+  j["failed_evaluations"] = {
+      {"count", r.failed_evaluations},
+      {"share", static_cast<double>(r.failed_evaluations) / static_cast<double>(searched)}};
   nlohmann::json gens = nlohmann::json::array();
-  for (const auto& g : r.history) {
+  for (size_t i = 0; i < r.history.size(); ++i) {
+    const auto& g = r.history[i];
     gens.push_back({{"generation", g.generation}, {"evaluations", g.evaluations},
                     {"best", g.best_cost}, {"median", g.median_cost},
-                    {"best_so_far", g.best_so_far}, {"sigma", g.sigma}});
+                    {"best_so_far", g.best_so_far}, {"sigma", g.sigma},
+                    {"failed", i < r.failed_per_generation.size() ? r.failed_per_generation[i] : 0}});
   }
   j["generations"] = gens;
   j["start"] = ControllerJson(r.start);

@@ -28,6 +28,58 @@ TEST(Tuning, DecisionRoundTrip) {
   EXPECT_LT((back.R - start.R).norm(), 1e-9 * start.R.norm());
   EXPECT_NEAR(back.mu, start.mu, 1e-12);
   EXPECT_NEAR(back.gamma, start.gamma, 1e-12);
+  EXPECT_NEAR(back.R_min, start.R_min, 1e-12);
+  EXPECT_NEAR(back.R_max, start.R_max, 1e-12);
+  EXPECT_NEAR(back.c_hat_filter, start.c_hat_filter, 1e-12);
+  EXPECT_NEAR(back.reference_filter, start.reference_filter, 1e-12);
+  EXPECT_EQ(back.reference_mode, start.reference_mode);
+  // The defaults contain the shipped start and keep every corner valid.
+  EXPECT_EQ(b.log10_r_min_lower, -1.0);
+  EXPECT_EQ(b.log10_r_min_upper, 0.0);
+  EXPECT_EQ(b.log10_r_max_upper, 2.0);
+  EXPECT_EQ(b.reference_filter_upper, 0.5);
+  for (double corner : {0.0, 1.0}) {
+    const ControllerConfig c =
+        ConfigFromDecision(start, b, Eigen::VectorXd::Constant(kNumTuned, corner));
+    std::string why;
+    EXPECT_TRUE(c.IsValid(&why)) << why;
+  }
+}
+
+// The `tuning:` section's bounds of R_min, R_max and the two filters.
+TEST(Tuning, BoundsOfTheScaleAndFiltersFromTheControllerFile) {
+  trms::testing::TempDir dir;
+  std::string text = trms::testing::Slurp(SourcePath("data/controllers/default.yaml"));
+  const std::string path = dir.Write(
+      "c.yaml", text + "tuning:\n  R_min: [0.2, 0.9]\n  R_max: [2, 50]\n"
+                       "  c_hat_filter: [0.05, 0.3]\n  reference_filter: [0, 0.4]\n");
+  TuningBounds b;
+  LoadTuningBounds(path, &b);
+  b.Resolve(LoadControllerConfig(path));
+  EXPECT_NEAR(b.log10_r_min_lower, std::log10(0.2), 1e-15);
+  EXPECT_NEAR(b.log10_r_max_upper, std::log10(50.0), 1e-15);
+  EXPECT_EQ(b.c_hat_filter_lower, 0.05);
+  EXPECT_EQ(b.reference_filter_upper, 0.4);
+  std::string why;
+  EXPECT_TRUE(b.IsValid(&why)) << why;
+  const ControllerConfig hi =
+      ConfigFromDecision(LoadControllerConfig(path), b, Eigen::VectorXd::Ones(kNumTuned));
+  EXPECT_NEAR(hi.R_min, 0.9, 1e-12);
+  EXPECT_NEAR(hi.R_max, 50, 1e-12);
+  EXPECT_NEAR(hi.c_hat_filter, 0.3, 1e-15);
+  EXPECT_NEAR(hi.reference_filter, 0.4, 1e-15);
+  // An R_min range beyond 1 and a non-positive log bound are rejected.
+  b.log10_r_min_upper = 0.5;
+  EXPECT_FALSE(b.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("R_min"));
+  const std::string bad = dir.Write("d.yaml", text + "tuning:\n  R_max: [0, 50]\n");
+  try {
+    LoadTuningBounds(bad, &b);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("d.yaml:"));
+    EXPECT_THAT(e.what(), HasSubstr("tuning.R_max[0] = 0"));
+  }
 }
 
 // A short tune (2 generations) on fig4 lowers the objective below the start's.
@@ -44,7 +96,14 @@ TEST(Tuning, ShortTuneOnFig4ImprovesTheStart) {
   EXPECT_GT(r.improvement_percent, 0.0);
   ASSERT_EQ(r.best_metrics.size(), 1u);
   EXPECT_TRUE(r.best_metrics[0].ok);
-  std::printf("fig4 short tune: %.5g -> %.5g\n", r.start_cost, r.best_cost);
+  std::printf("fig4 short tune: %.5g -> %.5g, %lld failed\n", r.start_cost, r.best_cost,
+              static_cast<long long>(r.failed_evaluations));
+  // Failed candidates are counted per generation and in all.
+  ASSERT_EQ(r.failed_per_generation.size(), r.history.size());
+  int64_t failed = 0;
+  for (int f : r.failed_per_generation) failed += f;
+  EXPECT_EQ(failed, r.failed_evaluations);
+  EXPECT_LE(r.failed_evaluations, r.evaluations);
 }
 
 TEST(Tuning, SameSeedSameResultForOneAndTwoThreads) {

@@ -1,11 +1,16 @@
-// Auto-tuning of the adaptive RH-LQR (`trms tune`): Q, R, mu, gamma chosen by
-// CMA-ES (cmaes.h) over closed-loop simulations of the scenarios.
+// Auto-tuning of the adaptive RH-LQR (`trms tune`): Q, R, mu, gamma, the
+// bounds R_min, R_max of R's scale, c_hat_filter and reference_filter chosen
+// by CMA-ES (cmaes.h) over closed-loop simulations of the scenarios.
 //
 // Decision variables (all mapped linearly from a normalised box [0, 1]^n, so
 // one CMA-ES step size fits every coordinate):
-//   log10 Q_ii (6), log10 R_ii (2), mu in (0, 1), gamma > 1.
+//   log10 Q_ii (6), log10 R_ii (2), mu in (0, 1), gamma > 1,
+//   log10 R_min (<= 0), log10 R_max (>= 0), c_hat_filter [s], reference_filter [s].
 // Bounds: TuningBounds (defaults: Q and R within 3 decades of the start's
-// diagonal, mu in [0.5, 0.999], gamma in [1.05, 10]). Everything not tuned
+// diagonal, mu in [0.5, 0.999], gamma in [1.05, 10], R_min in [min(0.1,
+// start), 1], R_max in [1, max(100, start)], c_hat_filter and
+// reference_filter in [0, max(0.5 s, 2 start)]). The search starts at the
+// start controller (clipped into the box). Everything not tuned
 // comes from the start controller. An off-diagonal Q or R in the start file
 // keeps its correlation structure: the tuner scales rows/columns,
 // Q = S Q0 S with S = diag(sqrt(q_i / Q0_ii)).
@@ -37,8 +42,13 @@
 
 namespace trms {
 
-constexpr int kNumTuned = 10;  // 6 Q + 2 R + mu + gamma
+// 6 Q + 2 R + mu + gamma + R_min + R_max + c_hat_filter + reference_filter
+constexpr int kNumTuned = 14;
 constexpr double kFailurePenalty = 1e6;
+// The default CMA-ES population: Hansen's 4 + 3 ln n for the 10 variables of
+// Q, R, mu, gamma, kept at 10 for the 14 of today's vector (his formula gives
+// 11) so a budget stays a whole number of the same generations.
+constexpr int kDefaultTuningPopulation = 10;
 
 struct TuningBounds {
   // log10 bounds of the Q and R diagonals; NaN: start's value -/+ 3 decades.
@@ -46,6 +56,12 @@ struct TuningBounds {
   double log10_r_lower[kNu], log10_r_upper[kNu];
   double mu_lower = 0.5, mu_upper = 0.999;
   double gamma_lower = 1.05, gamma_upper = 10.0;
+  // log10 bounds of R_min and R_max, linear ones of the filters [s]; NaN:
+  // the defaults above, widened to contain the start's value.
+  double log10_r_min_lower, log10_r_min_upper;
+  double log10_r_max_lower, log10_r_max_upper;
+  double c_hat_filter_lower, c_hat_filter_upper;
+  double reference_filter_lower, reference_filter_upper;
   TuningBounds();
   // Fills NaN entries from the start controller.
   void Resolve(const ControllerConfig& start);
@@ -58,6 +74,9 @@ struct TuningBounds {
 //     Q_lower: [6 numbers > 0]   Q_upper: [6 numbers > 0]   # diagonal of Q (searched in log10)
 //     R_lower: [2 numbers > 0]   R_upper: [2 numbers > 0]   # diagonal of R0
 //     mu:      [low, high]       gamma:   [low, high]
+//     R_min:   [low, high]       # 0 < low < high <= 1 (searched in log10)
+//     R_max:   [low, high]       # 1 <= low < high (searched in log10)
+//     c_hat_filter: [low, high]  reference_filter: [low, high]   # [s], 0 <= low < high <= 1000
 // Throws InputError naming file:line and the key for unknown keys, lists of
 // the wrong length and non-positive Q/R bounds; the ordering of the bounds is
 // checked later by TuningBounds::IsValid. No section: nothing changes.
@@ -74,7 +93,7 @@ struct TuningOptions {
   double time_limit_s = 0;        // 0: none; stops after the generation that passes it
   int threads = 0;                // 0: all cores
   uint64_t seed = 1;
-  int population = 0;             // CMA-ES lambda; 0: 4 + 3 ln n = 10
+  int population = 0;             // CMA-ES lambda; 0: kDefaultTuningPopulation
   // In the normalised box: 0.1 is 0.6 decades of Q and R. Hansen's usual
   // 0.2-0.3 of the range started most first-generation candidates far off
   // the (already reasonable) start: 40 evaluations on fig4+fig5 found nothing
@@ -136,6 +155,11 @@ struct TuningResult {
   double wall_seconds = 0;
   std::string stop_reason;
   std::vector<CmaesGenerationRecord> history;
+  // Candidates whose closed loop failed on some scenario or plant (cost >=
+  // kFailurePenalty: divergence, CVODE failure, non-finite metric, invalid
+  // config), in all and per generation (history's order).
+  int64_t failed_evaluations = 0;
+  std::vector<int> failed_per_generation;
   std::vector<ScenarioCost> start_metrics, best_metrics;
 };
 
