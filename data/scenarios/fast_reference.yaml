@@ -14,7 +14,8 @@ disturbance:           # d(t) [N m]
   d_h:
     - {type: sine, amplitude: 0.002, period: 11, phase: 1}
 transient: 5           # [s]
-thresholds:           # trms validate's verdict: requirements with margin over the default controller's
-                      # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.05, alpha_h: 0.1}      # [rad]
+thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
+                      # RMSE: never worse than the hover-LQR baseline on the Table I model
+                      # (0.0555 / 0.0724 rad, docs/validate.md).
+  rmse_after_transient: {alpha_v: 0.05, alpha_h: 0.07}      # [rad]
   max_abs_error_after_transient: {alpha_v: 0.12, alpha_h: 0.35}   # [rad]

@@ -15,7 +15,7 @@ disturbance:           # d(t) [N m] on the pitch and yaw equations
   d_h:
     - {type: sine, amplitude: 0.002, period: 11, phase: 1}
 transient: 10          # [s]
-thresholds:           # trms validate's verdict: requirements with margin over the default controller's
-                      # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.02, alpha_h: 0.04}      # [rad]
+thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
+                      # RMSE: the tracking goal on the paper's scenarios (<= 4 / 8 mrad).
+  rmse_after_transient: {alpha_v: 0.004, alpha_h: 0.008}      # [rad]
   max_abs_error_after_transient: {alpha_v: 0.07, alpha_h: 0.15}   # [rad]

@@ -21,7 +21,8 @@ transient: 10          # [s]
 plant_scale: {a1: 1.15, a2: 1.15, a3: 1.15, a4: 1.15, a5: 1.15, a6: 1.15, a7: 1.15, b1: 1.15,
               b2: 0.85, kfv: 0.85, kfh: 0.85, ktv: 1.15, ktm: 1.15, kth: 1.15, ktt: 1.15,
               Bv: 1.15, Bh: 0.85, Fv: 1.15, Fh: 1.15, Bmr: 1.15, Btr: 1.15, Cc: 1.15, kg: 1.15}
-thresholds:           # trms validate's verdict: requirements with margin over the default controller's
-                      # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.025, alpha_h: 0.045}      # [rad]
+thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
+                      # RMSE: at least twice better than the hover-LQR baseline on the Table I model
+                      # (0.0327 / 0.0417 rad, docs/validate.md).
+  rmse_after_transient: {alpha_v: 0.016, alpha_h: 0.02}      # [rad]
   max_abs_error_after_transient: {alpha_v: 0.09, alpha_h: 0.17}   # [rad]

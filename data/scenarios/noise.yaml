@@ -16,7 +16,8 @@ disturbance:           # d(t) [N m] on the pitch and yaw equations
     - {type: sine, amplitude: 0.002, period: 11, phase: 1}
 transient: 10          # [s]
 noise: {sigma: 0.001, seed: 7}
-thresholds:           # trms validate's verdict: requirements with margin over the default controller's
-                      # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.025, alpha_h: 0.045}      # [rad]
+thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
+                      # RMSE: at least twice better than the hover-LQR baseline on the Table I model
+                      # (0.0248 / 0.0362 rad, docs/validate.md).
+  rmse_after_transient: {alpha_v: 0.012, alpha_h: 0.018}      # [rad]
   max_abs_error_after_transient: {alpha_v: 0.07, alpha_h: 0.15}   # [rad]

@@ -15,6 +15,8 @@ disturbance:           # d(t) [N m]
   d_h:
     - {type: constant, value: 0}
 transient: 10          # [s]
-thresholds:           # trms validate's verdict: requirements with margin over the default controller's
-                      # measured figures (docs/validate.md), so a regression fails
-  rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.12}      # [rad]
+thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
+                      # RMSE: never worse than the hover-LQR baseline on the Table I model
+                      # (0.0633 / 0.0808 rad, docs/validate.md). The goal of 0.02 / 0.04 rad
+                      # is not met (0.037 / 0.075: both inputs saturate ~1.5 s after each step).
+  rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.08}      # [rad]

@@ -45,9 +45,13 @@ double Percentile(std::vector<double> v, double q) {
 // the Step() call is timed (manual time); the loop restarts from x0 at 60 s
 // and runs the transient again untimed. Counters: the Step's own steady_clock
 // timing (median, p99) in us, CARE solutions and Newton iterations per step.
-void StepBenchmark(benchmark::State& state, ControllerType type) {
+// The shipped controller runs reference_mode: trajectory (its reference
+// derivatives are evaluated untimed, as the closed loop does before Step);
+// BM_ControllerStepPaper times the paper's static target on the same loop.
+void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = false) {
   ControllerConfig cfg = DefaultConfig();
   cfg.type = type;
+  if (paper) cfg.reference_mode = ReferenceMode::kPaper;
   const Parameters p = NominalParameters();
   const Scenario& s = Fig4();
   auto ctrl = MakeController(cfg, p);
@@ -60,8 +64,9 @@ void StepBenchmark(benchmark::State& state, ControllerType type) {
   auto sample = [&]() {
     const double t = static_cast<double>(k) * delta;
     const OutputVector w = s.Reference(t);
+    const ReferenceSample ref = s.ReferenceTrajectory(t, cfg.reference_filter);
     const auto start = std::chrono::steady_clock::now();
-    const InputVector u = ctrl->Step(t, sim.state(), w, w_prev);
+    const InputVector u = ctrl->Step(t, sim.state(), w, w_prev, ref);
     const auto stop = std::chrono::steady_clock::now();
     if (!sim.Advance(static_cast<double>(k + 1) * delta, u, disturbance).ok()) {
       state.SkipWithError("the plant failed");
@@ -103,6 +108,12 @@ void StepBenchmark(benchmark::State& state, ControllerType type) {
 
 void BM_ControllerStep(benchmark::State& state) { StepBenchmark(state, ControllerType::kRhLqr); }
 BENCHMARK(BM_ControllerStep)->UseManualTime();
+
+// The same loop with docs/model.md's step 4 (reference_mode: paper).
+void BM_ControllerStepPaper(benchmark::State& state) {
+  StepBenchmark(state, ControllerType::kRhLqr, true);
+}
+BENCHMARK(BM_ControllerStepPaper)->UseManualTime();
 
 // Baseline: the fixed-gain hover LQR (a 2x6 product and feed-forward).
 void BM_ControllerStepLqrHover(benchmark::State& state) {
