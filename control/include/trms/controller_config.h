@@ -26,7 +26,8 @@
 //                                # pulses, square waves, zoh tables; signal.h) whose derivatives
 //                                # trajectory mode uses; 0: jumps unfiltered (zero derivatives)
 //   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
-//     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi]
+//     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi],
+//     R_min: [lo, hi], R_max: [lo, hi], c_hat_filter: [lo, hi], reference_filter: [lo, hi]
 //
 // R_min and R_max (docs/model.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s
