@@ -57,11 +57,15 @@ plant = trms.Plant(scenario.plant_from(fit.estimates))
 plant.reset(scenario.initial_state(fit.estimates))
 n = math.floor(scenario.duration / controller.delta + 1e-9)
 t = np.arange(n + 1) * controller.delta
-w = np.array([scenario.reference(tk) for tk in t])
+tau = controller.config.reference_filter
+refs = [scenario.reference_trajectory(tk, tau) for tk in t]  # (w, dw/dt, d2w/dt2)
+w = np.array([r[0] for r in refs])
 y = np.zeros((n + 1, 2))
 for k, tk in enumerate(t):
     y[k] = plant.x[:2]
-    u = controller.step(tk, plant.x, w[k])   # y: the full state (no estimator yet)
+    # y: the full state (no estimator yet); the reference's derivatives feed
+    # the trajectory-aware target
+    u = controller.step(tk, plant.x, w[k], refs[k][1], refs[k][2])
     if k < n:
         plant.advance(t[k + 1], u, d=scenario)
 after = t >= scenario.transient

@@ -104,7 +104,12 @@ class PyController {
     w_prev_.setZero();
   }
 
-  py::array_t<double> Step(double t, py::handle y_in, py::handle w_in) {
+  // w_dot, w_ddot: the reference's derivatives [rad/s, rad/s^2] for the
+  // trajectory-aware target (`reference_mode: trajectory`); None = 0, a
+  // reference whose derivatives are unknown (Scenario.reference_trajectory
+  // gives them for a scenario, as the closed loop passes them).
+  py::array_t<double> Step(double t, py::handle y_in, py::handle w_in, py::handle w_dot_in,
+                           py::handle w_ddot_in) {
     if (!std::isfinite(t)) ThrowValueError("t: not a finite number");
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(y_in);
     if (!a) PyErr_Clear();
@@ -115,7 +120,11 @@ class PyController {
     }
     const StateVector y = StateOf(y_in, "y");
     const OutputVector w = PairOf(w_in, "w");
-    const InputVector u = controller_->Step(t, y, w, first_ ? w : w_prev_);
+    ReferenceSample ref;
+    ref.w = w;
+    if (!w_dot_in.is_none()) ref.w_dot = PairOf(w_dot_in, "w_dot");
+    if (!w_ddot_in.is_none()) ref.w_ddot = PairOf(w_ddot_in, "w_ddot");
+    const InputVector u = controller_->Step(t, y, w, first_ ? w : w_prev_, ref);
     w_prev_ = w;
     first_ = false;
     x_hat_ = y;
@@ -244,6 +253,15 @@ void BindControl(py::module_& m) {
                     [](ControllerConfig& c, py::handle v) { c.u_max = PairOf(v, "u_max"); })
       .def_property("rcond_min", [](const ControllerConfig& c) { return c.rcond_min; },
                     [](ControllerConfig& c, py::handle v) { c.rcond_min = FiniteNumber(v, "rcond_min"); })
+      .def_property("reference_mode",
+                    [](const ControllerConfig& c) { return std::string(ReferenceModeName(c.reference_mode)); },
+                    [](ControllerConfig& c, const std::string& m) {
+                      if (m == "paper") c.reference_mode = ReferenceMode::kPaper;
+                      else if (m == "trajectory") c.reference_mode = ReferenceMode::kTrajectory;
+                      else ThrowValueError("reference_mode: '" + m + "' (expected paper or trajectory)");
+                    })
+      .def_property("reference_filter", [](const ControllerConfig& c) { return c.reference_filter; },
+                    [](ControllerConfig& c, double v) { c.reference_filter = v; })
       .def_property("c_hat_filter", [](const ControllerConfig& c) { return c.c_hat_filter; },
                     [](ControllerConfig& c, py::handle v) { c.c_hat_filter = FiniteNumber(v, "c_hat_filter"); })
       .def("validate", [](const ControllerConfig& c) {
@@ -267,9 +285,12 @@ void BindControl(py::module_& m) {
            "Back to the state before the first sample; x_hat starts from x0, else the "
            "model's hover equilibrium")
       .def("step", &PyController::Step, py::arg("t"), py::arg("y"), py::arg("w"),
+           py::arg("w_dot") = py::none(), py::arg("w_ddot") = py::none(),
            "One sample at time t: y the measured full state (6), w the reference "
-           "(alpha_v, alpha_h). Returns u = (u_m, u_t) in the model's input units, applied "
-           "until the next sample")
+           "(alpha_v, alpha_h) [rad], w_dot and w_ddot its derivatives [rad/s, rad/s^2] "
+           "(None: 0; only the trajectory-aware target, reference_mode 'trajectory', reads "
+           "them). Returns u = (u_m, u_t) in the model's input units, applied until the next "
+           "sample")
       .def_property_readonly("info", &PyController::Info)
       .def_property_readonly("delta", [](const PyController& c) { return c.config().delta; })
       .def_property_readonly("type", [](const PyController& c) {

@@ -329,6 +329,14 @@ void BindModel(py::module_& m) {
         const OutputVector w = s.Reference(t);
         return ToArray(w.data(), kNy);
       }, py::arg("t"), "w(t) = (alpha_v, alpha_h) [rad]")
+      .def("reference_trajectory", [](const Scenario& s, double t, double tau) {
+        const ReferenceSample r = s.ReferenceTrajectory(t, tau);
+        return py::make_tuple(ToArray(r.w.data(), kNy), ToArray(r.w_dot.data(), kNy),
+                              ToArray(r.w_ddot.data(), kNy));
+      }, py::arg("t"), py::arg("tau") = 0.0,
+      "(w, w_dot, w_ddot) at t [rad, rad/s, rad/s^2], as the closed loop gives the "
+      "controller: analytic for sines, steps and pulses through a critically damped "
+      "prefilter of time constant tau [s] (the controller's reference_filter)")
       .def("disturbance", [](const Scenario& s, double t) {
         const DisturbanceVector d = s.Disturbance(t);
         return ToArray(d.data(), kNd);

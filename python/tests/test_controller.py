@@ -12,7 +12,8 @@ def python_closed_loop(model_path, config, scenario_path):
     """The closed loop of control/src/closed_loop.cc written in Python: the
     plant (Dormand-Prince, the closed loop's tolerances) advanced one sample
     at a time with the scenario's d(t), the controller stepped at t_k = k delta
-    on the plant state with w(t_k)."""
+    on the plant state with w(t_k) and its derivatives (the trajectory-aware
+    target's reference)."""
     model = trms.load_params(model_path)
     sc = trms.load_scenario(scenario_path)
     plant_params = sc.plant_from(sc.plant if sc.plant is not None else model)
@@ -25,7 +26,8 @@ def python_closed_loop(model_path, config, scenario_path):
     for k in range(n + 1):
         t = k * c.delta
         x = plant.x
-        u = c.step(t, x, sc.reference(t))
+        w, w_dot, w_ddot = sc.reference_trajectory(t, c.config.reference_filter)
+        u = c.step(t, x, w, w_dot, w_ddot)
         xs.append(x)
         us.append(u)
         if k == n:
