@@ -71,7 +71,7 @@ void ParseNoise(const std::vector<std::string>& items, std::array<double, kNx>* 
 int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result_out) {
   // --- Inputs (every check before the fit) ---------------------------------
   const Parameters start = LoadParameters(a.params);
-  ParameterSpec spec = ParameterSpec::Default();
+  ParameterSpec spec = ParameterSpec::Default(start.structure);
   if (!a.free.empty()) SetFreeList("--free", a.free, &spec);
   if (!a.fix.empty()) SetFixList("--fix", a.fix, &spec);
   for (const std::string& b : a.bounds) ApplyBound(b, &spec);
@@ -119,6 +119,9 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   };
   for (const std::string& p : a.logs) train.push_back({unique_name(p), ReadLog(p)});
   for (const std::string& p : a.validate) validate.push_back({unique_name(p), ReadLog(p)});
+  // A voltage log needs a voltage model and the reverse (both files named).
+  for (const IdentifyLog& l : train) CheckLogInput(l.log, start, a.params);
+  for (const IdentifyLog& l : validate) CheckLogInput(l.log, start, a.params);
   if (scaled_noise > 0) {
     for (int c = 0; c < kNx; ++c) {
       bool present = false;
@@ -201,7 +204,8 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
       "Fit the model constants to logs (multiple shooting, Ceres) with standard errors, "
       "identifiability analysis and free-run validation");
   sub->add_option("--params", args->params,
-                  "Starting parameters (YAML), e.g. data/params/table1.yaml")
+                  "Starting parameters (YAML), e.g. data/params/table1.yaml (torque logs) or "
+                  "data/params/voltage_example.yaml (`input: voltage`: u_m,u_t logs)")
       ->required();
   sub->add_option("--log", args->logs, "Training log (CSV); repeatable: the logs share one parameter set")
       ->required();
@@ -211,7 +215,8 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                                "Comma-separated parameters to fit (all others fixed)");
   auto* fix = sub->add_option("--fix", args->fix,
                               "Comma-separated parameters to hold (default free: a1..a7,b1,b2,"
-                              "kfv,kfh,ktv,ktm,kth,ktt,Bv,Bh,Fv,Fh,Bmr,Btr,Cc,ah0,kg)");
+                              "kfv,kfh,ktv,ktm,kth,ktt,Bv,Bh,Fv,Fh,Bmr,Btr,Cc,ah0,kg; a voltage "
+                              "model adds kum,kut and holds b2; and the *_neg keys INIT has)");
   free->excludes(fix);
   fix->excludes(free);
   sub->add_option("--bound", args->bounds,

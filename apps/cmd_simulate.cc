@@ -36,6 +36,7 @@ int RunSimulate(const SimulateArgs& a) {
     LogReadOptions ro;
     ro.require_state = false;
     inputs = ReadLog(a.inputs, ro);
+    CheckLogInput(inputs, params, a.params);
     source = a.inputs;
   } else {
     const Equilibrium hover = ComputeEquilibrium(params, 0, 0);
@@ -43,7 +44,7 @@ int RunSimulate(const SimulateArgs& a) {
       throw InputError(a.params + ": no hover equilibrium found for these parameters (residual " +
                        std::to_string(hover.residual) + ")");
     }
-    ExcitationOptions eo;
+    ExcitationOptions eo = DefaultExcitation(params);
     eo.type = ParseExcitationType(a.excitation);
     eo.duration = a.duration;
     eo.dt = a.dt;
@@ -53,6 +54,7 @@ int RunSimulate(const SimulateArgs& a) {
     if (a.f_min > 0) eo.f_min = a.f_min;
     if (a.f_max > 0) eo.f_max = a.f_max;
     inputs = InputsFromExcitation(MakeExcitation(hover.u, eo));
+    inputs.input = params.structure.input;
     source = a.excitation + " excitation";
   }
   StateVector x0;
@@ -95,7 +97,8 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--params", args->params, "Parameter file (YAML), e.g. data/params/table1.yaml")
       ->required();
   auto* inputs = sub->add_option("--inputs", args->inputs,
-                                 "Input CSV with t,tau_m,tau_t [s, N m] (optionally d_v,d_h)");
+                                 "Input CSV with t,tau_m,tau_t [s, N m], or t,u_m,u_t [s, V] for an "
+                                 "`input: voltage` model (optionally d_v,d_h)");
   auto* exc = sub->add_option("--excitation", args->excitation,
                               "Built-in experiment around hover: multisine|prbs|chirp|step");
   inputs->excludes(exc);
@@ -107,9 +110,11 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
       ->check(SeedValidator())
       ->capture_default_str();
   sub->add_option("--amplitude-m", args->amplitude_m,
-                  "Main torque excitation amplitude [N m] (default 0.005)");
+                  "Main input excitation amplitude [N m; V for a voltage model] (default "
+                  "0.005 N m, in V 0.005 / kum)");
   sub->add_option("--amplitude-t", args->amplitude_t,
-                  "Tail torque excitation amplitude [N m] (default 0.003)");
+                  "Tail input excitation amplitude [N m; V for a voltage model] (default "
+                  "0.003 N m, in V 0.003 / kut)");
   sub->add_option("--f-min", args->f_min, "Lowest excitation frequency [Hz] (default 0.02)");
   sub->add_option("--f-max", args->f_max, "Highest excitation frequency [Hz] (default 1)");
   sub->add_option("--x0", args->x0,

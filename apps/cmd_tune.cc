@@ -138,7 +138,13 @@ int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
   else if (a.robust_stat != "mean") {
     throw InputError("--robust-stat: '" + a.robust_stat + "' (expected mean or worst)");
   }
-  if (!a.report_from.empty()) o.distribution = LoadPlantDistribution(a.report_from);
+  if (!a.report_from.empty()) {
+    o.distribution = LoadPlantDistribution(a.report_from);
+    CheckSameInput(model, a.model, o.distribution->estimate, a.report_from);
+  }
+  for (const Scenario& s : scenarios) {
+    if (s.plant) CheckSameInput(model, a.model, *s.plant, s.plant_path);
+  }
   LoadTuningBounds(a.controller, &o.bounds);  // the file's section; flags override it
   ParseBounds("--q-min", a.q_min, kNx, o.bounds.log10_q_lower);
   ParseBounds("--q-max", a.q_max, kNx, o.bounds.log10_q_upper);

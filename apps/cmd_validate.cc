@@ -44,13 +44,20 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   if (!a.plant.empty()) {
     opt.plant = LoadParameters(a.plant);
     opt.plant_source = a.plant;
+    CheckSameInput(model, a.model, *opt.plant, a.plant);
+  }
+  for (const Scenario& s : scenarios) {
+    if (s.plant) CheckSameInput(model, a.model, *s.plant, s.plant_path);
   }
   if (!a.baseline.empty()) {
     opt.baseline = LoadControllerConfig(a.baseline);
     opt.baseline_source = a.baseline;
   }
   opt.monte_carlo = CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
-  if (!a.report_from.empty()) opt.distribution = LoadPlantDistribution(a.report_from);
+  if (!a.report_from.empty()) {
+    opt.distribution = LoadPlantDistribution(a.report_from);
+    CheckSameInput(model, a.model, opt.distribution->estimate, a.report_from);
+  }
   opt.seed = a.seed;
   opt.threads = ClampThreads("--threads", a.threads);
   if (a.accurate) opt.closed_loop.simulator = ClosedLoopOptions::HighAccuracySimulatorOptions();

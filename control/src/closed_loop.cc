@@ -102,6 +102,7 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
   res.rescales.reserve(rows);
   res.step_time_s.reserve(rows);
 
+  res.input = plant.structure.input;
   Simulator sim(plant, options.simulator);
   sim.Reset(0.0, scenario.InitialState(plant));
   controller.Reset();
@@ -160,7 +161,8 @@ void WriteTraces(const std::string& path, const ClosedLoopResult& r) {
   std::ostringstream out;
   out << "t,w_alpha_v,w_alpha_h";
   for (int i = 0; i < kNx; ++i) out << "," << StateName(i);
-  out << ",tau_m,tau_t,d_v,d_h,R_1,R_2,events\n";
+  out << "," << InputName(r.input, 0) << "," << InputName(r.input, 1)
+      << ",d_v,d_h,R_1,R_2,events\n";
   for (size_t k = 0; k < r.size(); ++k) {
     out << FormatDouble(r.t[k]) << "," << FormatDouble(r.w[k](0)) << "," << FormatDouble(r.w[k](1));
     for (int i = 0; i < kNx; ++i) out << "," << FormatDouble(r.x[k](i));

@@ -88,7 +88,8 @@ InputVector ReadInputVector(const std::string& path, const YAML::Node& node,
                             const std::string& key) {
   if (!node.IsSequence() || node.size() != kNu) {
     throw InputError(YamlWhere(path, node) + ": " + key +
-                     ": expected a list of 2 numbers [tau_m, tau_t] in N m");
+                     ": expected a list of 2 numbers [tau_m, tau_t] in N m (or [u_m, u_t] in V "
+                     "for a voltage-input model)");
   }
   const std::vector<double> v = YamlNumbers(path, node, key);
   return InputVector(v[0], v[1]);
@@ -139,7 +140,8 @@ std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
     if (!(std::isfinite(c.u_min(i)) && std::isfinite(c.u_max(i)) && c.u_min(i) < c.u_max(i))) {
       *why = std::string("u_min = [") + FormatDouble(c.u_min(0)) + ", " + FormatDouble(c.u_min(1)) +
              "], u_max = [" + FormatDouble(c.u_max(0)) + ", " + FormatDouble(c.u_max(1)) +
-             "]: needs u_min < u_max for " + InputName(i);
+             "]: needs u_min < u_max for " + InputName(i) + " (" +
+             InputName(InputKind::kVoltage, i) + ")";
       return "u_max";
     }
   }
@@ -270,9 +272,9 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
   out << "R_max:       " << FormatDouble(c.R_max) << "   # upper bound of s in R = s R0\n";
   out << "max_rescale: " << c.max_rescale << "   # step-6 repetitions per sample, at most\n";
   out << "u_min:       [" << FormatDouble(c.u_min(0)) << ", " << FormatDouble(c.u_min(1))
-      << "]   # [N m]\n";
+      << "]   # [N m] ([V] for a voltage-input model)\n";
   out << "u_max:       [" << FormatDouble(c.u_max(0)) << ", " << FormatDouble(c.u_max(1))
-      << "]   # [N m]\n";
+      << "]   # [N m] ([V] for a voltage-input model)\n";
   out << "rcond_min:   " << FormatDouble(c.rcond_min)
       << "   # F singular below this reciprocal condition number (step 3)\n";
   if (c.c_hat_filter > 0) {

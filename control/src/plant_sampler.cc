@@ -49,11 +49,26 @@ PlantDistribution LoadPlantDistribution(const std::string& report_path) {
   const auto& params = j["parameters"];
   for (int i = 0; i < kNumParameters; ++i) {
     const std::string name = ParameterTable()[i].name;
+    // A structural parameter (kum, kut, *_neg) is in the report exactly when
+    // the fitted model has it: its presence sets the model's structure.
+    if (i >= kFirstStructural) {
+      if (!params.contains(name)) continue;
+      if (i == kKum || i == kKut) {
+        dist.estimate.structure.input = InputKind::kVoltage;
+      } else {
+        dist.estimate.structure.negative[static_cast<size_t>(i - kKfvNeg)] = true;
+      }
+    }
     if (!params.contains(name) || !params[name].is_object() || !params[name].contains("estimate")) {
       throw InputError(report_path + ": missing key 'parameters." + name + ".estimate'");
     }
     dist.estimate[i] = Number(params[name]["estimate"], report_path,
                               "parameters." + name + ".estimate");
+  }
+  if (dist.estimate.structure.input == InputKind::kVoltage &&
+      (!params.contains("kum") || !params.contains("kut"))) {
+    throw InputError(report_path + ": a voltage-input model needs both 'parameters.kum' and "
+                     "'parameters.kut'");
   }
   const auto problems = ValidateParameters(dist.estimate);
   if (!problems.empty()) throw InputError(report_path + ": estimate: " + problems.front());

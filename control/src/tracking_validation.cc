@@ -44,12 +44,15 @@ std::string Fmt(double v, int prec = 4) {
 
 Parameters NominalPlant(const Parameters& model, const Scenario& s, const ValidationOptions& o,
                         std::string* source) {
+  const std::string model_source = "the controller's model";
   if (o.plant) {
     *source = o.plant_source.empty() ? "options.plant" : o.plant_source;
+    CheckSameInput(model, model_source, *o.plant, *source);
     return *o.plant;
   }
   if (s.plant) {
     *source = s.plant_path;
+    CheckSameInput(model, model_source, *s.plant, *source);
     return *s.plant;
   }
   *source = "model";
@@ -218,6 +221,10 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
     RunSummary summary;
   };
   std::vector<JobResult> results(jobs.size());
+  if (options.distribution) {
+    CheckSameInput(model, "the controller's model", options.distribution->estimate,
+                   options.distribution->source);
+  }
   std::vector<std::string> plant_sources(scenarios.size());
   std::vector<Parameters> nominal;
   for (size_t s = 0; s < scenarios.size(); ++s) {

@@ -314,6 +314,14 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   options.bounds.Resolve(start_in);
   std::string why;
   if (!options.IsValid(&why)) throw InputError(why);
+  // Every plant must take the model's input (volts for a voltage model).
+  for (const Scenario& sc : scenarios) {
+    if (sc.plant) CheckSameInput(model, "the controller's model", *sc.plant, sc.plant_path);
+  }
+  if (options.distribution) {
+    CheckSameInput(model, "the controller's model", options.distribution->estimate,
+                   options.distribution->source);
+  }
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&]() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -38,6 +38,19 @@ bool ExcitationOptions::IsValid(std::string* why) const {
   return true;
 }
 
+ExcitationOptions DefaultExcitation(const Parameters& p) {
+  ExcitationOptions o;
+  if (p.structure.input != InputKind::kVoltage) return o;
+  const double gain[kNu] = {p.kum, p.kut};
+  o.amplitude_m /= gain[0];
+  o.amplitude_t /= gain[1];
+  for (int j = 0; j < kNu; ++j) {
+    o.u_min[j] /= gain[j];
+    o.u_max[j] /= gain[j];
+  }
+  return o;
+}
+
 InputSequence MakeExcitation(const InputVector& u_hover, const ExcitationOptions& o) {
   std::string why;
   if (!o.IsValid(&why)) throw InputError("excitation: " + why);

@@ -25,6 +25,7 @@ Log SimulateExperiment(const Parameters& params, const StateVector& x0, const Lo
   }
   Log log;
   log.source = inputs.source;
+  log.input = inputs.input;
   log.t = inputs.t;
   log.u = inputs.u;
   log.x = sim.x;
@@ -57,14 +58,15 @@ void PlotLog(const Log& log, const std::string& csv_path, const std::string& png
   PlotPanel angles{"angle [rad]", {}, {}};
   PlotPanel rates{"rate [rad/s]", {}, {}};
   PlotPanel rotors{"rotor speed [rad/s]", {}, {}};
-  PlotPanel inputs{"torque [N m]", {}, {}};
+  const bool volts = log.input == InputKind::kVoltage;
+  PlotPanel inputs{volts ? "voltage [V], disturbance [N m]" : "torque [N m]", {}, {}};
   for (int i = 0; i < kNx; ++i) {
     if (!log.measured[i]) continue;
     PlotPanel& p = i < 2 ? angles : (i < 4 ? rates : rotors);
     add(p, StateName(i), StateName(i));
   }
-  add(inputs, "tau_m", "tau_m");
-  add(inputs, "tau_t", "tau_t");
+  add(inputs, InputName(log.input, 0), InputName(log.input, 0));
+  add(inputs, InputName(log.input, 1), InputName(log.input, 1));
   if (log.has_disturbance) {
     add(inputs, "d_v", "d_v");
     add(inputs, "d_h", "d_h");

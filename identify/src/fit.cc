@@ -62,11 +62,13 @@ std::string Fmt(double v) {
 // ---------------------------------------------------------------------------
 // Parameter specification
 
-ParameterSpec ParameterSpec::Default() {
+ParameterSpec ParameterSpec::Default(const ModelStructure& structure) {
   ParameterSpec s;
   for (int i = 0; i < kNumParameters; ++i) {
     const ParameterInfo& info = ParameterTable()[i];
-    s.free[i] = info.free_by_default;
+    s.free[i] = info.free_by_default && structure.IsActive(i);
+    // A voltage model's torque scale: set by b2, held at its start.
+    if (structure.input == InputKind::kVoltage && i == kB2) s.free[i] = false;
     s.lower[i] = info.lower;
     s.upper[i] = info.upper;
     s.lower_open[i] = info.lower_open;
@@ -281,20 +283,29 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p) {
     }
   }
   // Unmeasured rotor speeds: each rotor's own equation, RK4 on the ZOH input.
+  // (The model's actuator gives the torque of a voltage log; an asymmetric
+  // propeller's drag takes its negative-speed branch where w < 0.)
   const double inertia[2] = {p.a7, p.a6};
   const double drag[2] = {p.ktv, p.kth};
+  const double drag_back[2] = {p.structure.IsActive(kKtvNeg) ? p.ktv_neg : p.ktv,
+                               p.structure.IsActive(kKthNeg) ? p.kth_neg : p.kth};
   const double visc[2] = {p.Bmr, p.Btr};
+  const bool volts = p.structure.input == InputKind::kVoltage;
+  const double gain[2] = {p.kum, p.kut};
   for (int r = 0; r < 2; ++r) {
     const int c = kOmegaM + r;
     if (log.measured[c]) continue;
-    double w = SteadyRotorSpeed(drag[r], visc[r], log.u[0](r));
+    auto torque = [&](size_t k) { return volts ? gain[r] * log.u[k](r) : log.u[k](r); };
+    const double tau0 = torque(0);
+    double w = SteadyRotorSpeed(tau0 < 0 ? drag_back[r] : drag[r], visc[r], tau0);
     auto f = [&](double wv, double tau) {
-      return (tau - drag[r] * wv * std::abs(wv) - visc[r] * wv) / inertia[r];
+      const double k_drag = wv < 0 ? drag_back[r] : drag[r];
+      return (tau - k_drag * wv * std::abs(wv) - visc[r] * wv) / inertia[r];
     };
     for (size_t k = 0; k < n; ++k) {
       g[k](c) = w;
       if (k + 1 == n) break;
-      const double tau = log.u[k](r);
+      const double tau = torque(k);
       const int sub = 4;
       const double h = (log.t[k + 1] - log.t[k]) / sub;
       for (int s = 0; s < sub; ++s) {
@@ -532,25 +543,92 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     }
   }
   if (!excited[0] && !excited[1]) {
-    throw InputError("identify: no input excitation: tau_m and tau_t are constant in every log; "
+    const InputKind kind = out.front().log->input;
+    throw InputError(std::string("identify: no input excitation: ") + InputName(kind, 0) + " and " +
+                     InputName(kind, 1) + " are constant in every log; "
                      "record an experiment with varying inputs (e.g. a prbs `excitation` experiment)");
   }
   static const std::array<std::vector<int>, kNu> kAffected = {
-      std::vector<int>{kKfv, kKtv, kKtm, kBmr, kA7, kKg},
-      std::vector<int>{kKfh, kKth, kKtt, kBtr, kA6}};
+      std::vector<int>{kKfv, kKtv, kKtm, kBmr, kA7, kKg, kKum, kKfvNeg, kKtvNeg, kKtmNeg},
+      std::vector<int>{kKfh, kKth, kKtt, kBtr, kA6, kKut, kKfhNeg, kKthNeg, kKttNeg}};
   for (int j = 0; j < kNu; ++j) {
     if (excited[j]) continue;
     std::vector<int> affected;
     for (int i : kAffected[j]) {
       if (spec.free[i]) affected.push_back(i);
     }
-    warnings->push_back(std::string("input ") + InputName(j) +
+    warnings->push_back(std::string("input ") + InputName(out.front().log->input, j) +
                         " is constant in every log: poorly excited parameters: " +
                         (affected.empty() ? "none free" : JoinNames(affected)) +
                         " (see the identifiability analysis)");
   }
   SetNoiseLevels(o, &out, warnings);
   return out;
+}
+
+// Asymmetric propellers: a negative-speed coefficient is determined only by
+// samples where its rotor turns backwards (the measured speed, else the
+// guessed one). With (almost) none the logs cannot tell it from its positive
+// partner: a warning naming them; the identifiability analysis then finds
+// the null direction and reports them as not determined.
+void WarnUnreversedRotors(const std::vector<PreparedLog>& logs, const Parameters& start,
+                          const ParameterSpec& spec, std::vector<std::string>* warnings) {
+  constexpr double kMinBackwardShare = 0.01;
+  for (int r = 0; r < 2; ++r) {
+    const int c = kOmegaM + r;
+    std::vector<int> affected;
+    for (int i = kKfvNeg; i < kNumParameters; ++i) {
+      const int partner = PositivePartner(i);
+      const bool main = partner == kKfv || partner == kKtv || partner == kKtm;
+      if (main == (r == 0) && spec.free[i] && start.structure.IsActive(i)) affected.push_back(i);
+    }
+    if (affected.empty()) continue;
+    long backward = 0, total = 0;
+    for (const PreparedLog& pl : logs) {
+      const Log& log = *pl.log;
+      const std::vector<StateVector> guess =
+          log.measured[c] ? std::vector<StateVector>() : GuessStates(log, start);
+      for (size_t k = 0; k < log.size(); ++k) {
+        const double w = log.measured[c] ? log.x[k](c) : guess[k](c);
+        backward += w < 0 ? 1 : 0;
+      }
+      total += static_cast<long>(log.size());
+    }
+    const double share = total > 0 ? static_cast<double>(backward) / static_cast<double>(total) : 0;
+    if (share >= kMinBackwardShare) continue;
+    std::vector<int> partners;
+    for (int i : affected) partners.push_back(PositivePartner(i));
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.2g %%", 100 * share);
+    warnings->push_back(JoinNames(affected) + " (the " + (r == 0 ? "main" : "tail") +
+                        " rotor's negative-speed branch): " + StateName(c) + " < 0 in " +
+                        std::to_string(backward) + " of " + std::to_string(total) +
+                        " samples (" + buf + ") over the logs" +
+                        (logs.size() > 0 && !logs.front().log->measured[c] ? " (guessed speeds)" : "") +
+                        "; the logs cannot separate them from " + JoinNames(partners) +
+                        ": not determined (fix them, drop the keys for a symmetric propeller, or "
+                        "record an experiment that reverses the rotor)");
+  }
+}
+
+// A voltage-input model without a torque in its logs (no d_v, d_h) and
+// every torque-scale constant free: p -> lambda p of all of them leaves the
+// motion unchanged, an exact null direction of the fit. A warning says how
+// to set the scale.
+void WarnFreeTorqueScale(const std::vector<PreparedLog>& logs, const Parameters& start,
+                         const ParameterSpec& spec, std::vector<std::string>* warnings) {
+  if (start.structure.input != InputKind::kVoltage) return;
+  for (const PreparedLog& pl : logs) {
+    if (pl.log->has_disturbance) return;  // a known torque sets the scale
+  }
+  for (int i = 0; i < kNumParameters; ++i) {
+    if (IsTorqueScale(i) && start.structure.IsActive(i) && !spec.free[i]) return;
+  }
+  warnings->push_back(
+      "voltage input: every torque constant (a1..a7, b1, b2, kfv..ktt, Bv..Btr, Cc, kum, kut) is "
+      "free, and a voltage-input model's torques have no absolute scale (multiplying all of them by "
+      "one factor leaves the motion unchanged): they are not determined; hold one known constant "
+      "(b2, the default, from a static test, or a6, a7, or kum, kut) with `fix`");
 }
 
 // Where each parameter lives: slot[i] in the theta block (size entries), or
@@ -567,11 +645,11 @@ ThetaLayout MakeLayout(const std::vector<int>& free, const Parameters& start) {
   ThetaLayout l;
   const int nf = static_cast<int>(free.size());
   l.constant = start;
-  if (nf <= kCompactBlock) {
-    l.size = kCompactBlock;
+  if (nf <= kMediumBlock) {
+    l.size = nf <= kCompactBlock ? kCompactBlock : kMediumBlock;
     l.slot.fill(-1);
     for (int q = 0; q < nf; ++q) l.slot[free[q]] = q;
-    for (int k = nf; k < kCompactBlock; ++k) l.constant_slots.push_back(k);
+    for (int k = nf; k < l.size; ++k) l.constant_slots.push_back(k);
   } else {
     std::vector<bool> is_free(kNumParameters, false);
     for (int i : free) is_free[i] = true;
@@ -827,12 +905,27 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
   if (!start_problems.empty()) throw InputError("starting parameters: " + start_problems.front());
   CheckStartInBounds(start, spec, "starting parameters");
   if (spec.free[kEpsF]) throw InputError("identify: eps_f is a model setting; it is never fitted");
+  for (int i = kFirstStructural; i < kNumParameters; ++i) {
+    if (!spec.free[i] || start.structure.IsActive(i)) continue;
+    const bool gain = i == kKum || i == kKut;
+    throw InputError(std::string("`free`: ") + ParameterTable()[i].name + " is not a parameter of " +
+                     "this model: " +
+                     (gain ? "the actuator gains kum, kut belong to an `input: voltage` model"
+                           : std::string("the starting parameters have no ") +
+                                 ParameterTable()[i].name +
+                                 " key (symmetric propellers); add it to the parameter file"));
+  }
+  for (const FitLog& l : logs) {
+    if (l.log != nullptr) CheckLogInput(*l.log, start, "the starting parameter file");
+  }
   res->free = spec.FreeIndices();
   const int nf = static_cast<int>(res->free.size());
   if (nf == 0) throw InputError("`free`: no free parameter (check `free` / `fix`)");
 
   FitProblem fp;
   fp.logs = PrepareLogs(logs, spec, o, &res->warnings);
+  WarnUnreversedRotors(fp.logs, start, spec, &res->warnings);
+  WarnFreeTorqueScale(fp.logs, start, spec, &res->warnings);
 
   // Scaling: p = scale exp(theta) (positive domain, positive start) or
   // p = scale theta (signed or starting at 0); theta = 0 resp. +-1 at the start.

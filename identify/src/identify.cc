@@ -65,6 +65,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     bool any = false;
     for (int c = 0; c < kNx; ++c) any = any || (l.log.measured[c] && options.fit.use_channel[c]);
     if (!any) throw InputError(l.log.source + ": none of the fitted channels is in this log");
+    CheckLogInput(l.log, start, "the starting parameter file");
   }
 
   IdentifyResult out;

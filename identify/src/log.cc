@@ -28,12 +28,15 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return out;
 }
 
-// Column roles.
-enum Role { kT = 0, kU0 = 1, kX0 = 3, kD0 = 3 + kNx, kNumRoles = 3 + kNx + kNd };
+// Column roles: t, the torque inputs, the voltage inputs, states, disturbances.
+enum Role {
+  kT = 0, kU0 = 1, kV0 = 1 + kNu, kX0 = 1 + 2 * kNu, kD0 = kX0 + kNx, kNumRoles = kD0 + kNd
+};
 
 const char* RoleName(int r) {
   if (r == kT) return "t";
-  if (r < kX0) return InputName(r - kU0);
+  if (r < kV0) return InputName(InputKind::kTorque, r - kU0);
+  if (r < kX0) return InputName(InputKind::kVoltage, r - kV0);
   if (r < kD0) return StateName(r - kX0);
   return DisturbanceName(r - kD0);
 }
@@ -105,11 +108,32 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
         if (seen[r]++) throw InputError(where + ": duplicate column '" + Printable(name) + "'");
         roles.push_back(r);
       }
+      // The input kind, by the columns' names.
+      const bool torque = seen[kU0] || seen[kU0 + 1];
+      const bool voltage = seen[kV0] || seen[kV0 + 1];
+      if (torque && voltage) {
+        std::string found;
+        for (int r = kU0; r < kX0; ++r) {
+          if (seen[r]) found += std::string(found.empty() ? "" : ", ") + RoleName(r);
+        }
+        throw InputError(where + ": both torque and voltage input columns (" + found +
+                         "): a log has either tau_m,tau_t [N m] (a torque log) or u_m,u_t [V] "
+                         "(a voltage log), not both");
+      }
+      if (!torque && !voltage) {
+        throw InputError(where + ": no input column: expected tau_m,tau_t [N m] (a torque log) "
+                         "or u_m,u_t [V] (a voltage log)");
+      }
+      log.input = voltage ? InputKind::kVoltage : InputKind::kTorque;
+      const int u0 = voltage ? kV0 : kU0;
       std::string missing;
-      for (int r = kT; r < kX0; ++r) {
+      for (int r : {static_cast<int>(kT), u0, u0 + 1}) {
         if (!seen[r]) missing += std::string(missing.empty() ? "" : ", ") + RoleName(r);
       }
-      if (!missing.empty()) throw InputError(where + ": missing required columns: " + missing);
+      if (!missing.empty()) {
+        throw InputError(where + ": missing required columns: " + missing +
+                         (voltage ? " (a voltage log has t, u_m, u_t)" : ""));
+      }
       if (seen[kD0] != seen[kD0 + 1]) {
         throw InputError(where + ": d_v and d_h go together (found only one of them)");
       }
@@ -148,7 +172,8 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
       }
       const int r = roles[c];
       if (r == kT) t = v;
-      else if (r < kX0) u(r - kU0) = v;
+      else if (r < kV0) u(r - kU0) = v;
+      else if (r < kX0) u(r - kV0) = v;
       else if (r < kD0) x(r - kX0) = v;
       else d(r - kD0) = v;
     }
@@ -169,9 +194,22 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
   return log;
 }
 
+void CheckLogInput(const Log& log, const Parameters& p, const std::string& params_source) {
+  if (log.input == p.structure.input) return;
+  const bool volts = log.input == InputKind::kVoltage;
+  throw InputError(log.source + ": a " + InputKindName(log.input) + " log (input columns " +
+                   (volts ? "u_m, u_t [V]" : "tau_m, tau_t [N m]") + "), but " + params_source +
+                   " is a " + InputKindName(p.structure.input) + "-input model (" +
+                   (volts ? "`input: torque`, inputs tau_m, tau_t [N m]"
+                          : "`input: voltage`, inputs u_m, u_t [V]") +
+                   "); give a parameter file with `input: " + InputKindName(log.input) + "`" +
+                   (volts ? " and the actuator gains kum, kut" : "") + ", or a " +
+                   InputKindName(p.structure.input) + " log");
+}
+
 void WriteLog(const std::string& path, const Log& log) {
   std::ostringstream out;
-  out << "t,tau_m,tau_t";
+  out << "t," << InputName(log.input, 0) << "," << InputName(log.input, 1);
   for (int i = 0; i < kNx; ++i) {
     if (log.measured[i]) out << "," << StateName(i);
   }

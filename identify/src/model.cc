@@ -18,6 +18,11 @@ constexpr const char* kDisturbanceNames[kNd] = {"d_v", "d_h"};
 const char* StateName(int i) { return kStateNames[i]; }
 const char* StateUnit(int i) { return kStateUnits[i]; }
 const char* InputName(int i) { return kInputNames[i]; }
+const char* InputName(InputKind kind, int i) {
+  static constexpr const char* kVoltageNames[kNu] = {"u_m", "u_t"};
+  return kind == InputKind::kVoltage ? kVoltageNames[i] : kInputNames[i];
+}
+const char* InputUnit(InputKind kind) { return kind == InputKind::kVoltage ? "V" : "N m"; }
 const char* DisturbanceName(int i) { return kDisturbanceNames[i]; }
 
 bool EvaluateModel(const Parameters& p, const StateVector& x, const InputVector& u,
@@ -51,7 +56,8 @@ Equilibrium ComputeEquilibrium(const Parameters& p, double alpha_v, double alpha
   Equilibrium eq;
   StateVector x;
   x << alpha_v, alpha_h, 0, 0, 120.0, 140.0;
-  InputVector u(0.0106, 0.0037);
+  InputVector u(0.0106, 0.0037);  // [N m]
+  if (p.structure.input == InputKind::kVoltage) u = InputVector(0.0106 / p.kum, 0.0037 / p.kut);
   const DisturbanceVector d = DisturbanceVector::Zero();
   auto residual_of = [&](const Linearization& lin) {
     return lin.f.tail<4>().cwiseAbs().maxCoeff();

@@ -1,5 +1,6 @@
 #include "trms/parameters.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -49,6 +50,16 @@ const std::array<ParameterInfo, kNumParameters> kTable = {{
     {"H", "m", 0.5, 0.0, kInf, true, false, "pivot height above the base"},
     {"r_mr", "m", 0.155, 0.0, kInf, true, false, "main rotor radius in the ground effect"},
     {"eps_f", "rad/s", 0.01, 0.0, kInf, true, false, "friction smoothing (model setting)"},
+    // Structural (docs/model.md "Actuator", "Asymmetric propellers"): only in
+    // the models whose ModelStructure uses them.
+    {"kum", "N m/V", 0.015, 0.0, kInf, true, true, "main motor torque per volt (input: voltage)"},
+    {"kut", "N m/V", 0.004, 0.0, kInf, true, true, "tail motor torque per volt (input: voltage)"},
+    {"kfv_neg", "N s^2", 1.13e-5, 0.0, kInf, true, true, "main rotor thrust coefficient, omega_m < 0"},
+    {"kfh_neg", "N s^2", 2.23e-6, 0.0, kInf, true, true, "tail rotor thrust coefficient, omega_t < 0"},
+    {"ktv_neg", "N m s^2", 3.646e-7, 0.0, kInf, false, true, "main rotor drag (rotor eq.), omega_m < 0"},
+    {"ktm_neg", "N m s^2", 3.646e-7, 0.0, kInf, false, true, "main rotor drag reaction on yaw, omega_m < 0"},
+    {"kth_neg", "N m s^2", 2.436e-8, 0.0, kInf, false, true, "tail rotor drag (rotor eq.), omega_t < 0"},
+    {"ktt_neg", "N m s^2", 2.436e-8, 0.0, kInf, false, true, "tail rotor drag reaction on pitch, omega_t < 0"},
 }};
 
 std::string DomainText(const ParameterInfo& info) {
@@ -71,6 +82,18 @@ bool InDomain(const ParameterInfo& info, double v) {
 
 const std::array<ParameterInfo, kNumParameters>& ParameterTable() { return kTable; }
 
+const char* InputKindName(InputKind k) { return k == InputKind::kVoltage ? "voltage" : "torque"; }
+
+bool IsTorqueScale(int index) {
+  if (index >= kKum) return true;  // kum, kut and the negative-speed coefficients
+  return index <= kBtr || index == kCc;
+}
+
+int PositivePartner(int negative_index) {
+  static constexpr int kPartner[kNumNegative] = {kKfv, kKfh, kKtv, kKtm, kKth, kKtt};
+  return kPartner[negative_index - kKfvNeg];
+}
+
 int ParameterIndexOf(const std::string& name) {
   for (int i = 0; i < kNumParameters; ++i) {
     if (name == kTable[i].name) return i;
@@ -87,6 +110,7 @@ Parameters NominalParameters() {
 std::vector<std::string> ValidateParameters(const Parameters& p) {
   std::vector<std::string> problems;
   for (int i = 0; i < kNumParameters; ++i) {
+    if (!p.structure.IsActive(i)) continue;  // not part of this model
     if (!InDomain(kTable[i], p[i])) {
       problems.push_back(std::string(kTable[i].name) + " = " + FormatDouble(p[i]) + ": " +
                          DomainText(kTable[i]));
@@ -121,18 +145,41 @@ Parameters LoadParameters(const std::string& path) {
     throw InputError(path + ": expected a map of parameter names to numbers");
   }
   Parameters p = NominalParameters();
+  // `input` first: it decides which keys the file must and may have.
+  bool input_seen = false;
+  for (const auto& kv : root) {
+    if (!kv.first.IsScalar() || kv.first.Scalar() != "input") continue;
+    if (input_seen) throw InputError(YamlWhere(path, kv.first) + ": duplicate key 'input'");
+    input_seen = true;
+    const std::string v = kv.second.IsScalar() ? kv.second.Scalar() : std::string();
+    if (v == "voltage") {
+      p.structure.input = InputKind::kVoltage;
+    } else if (v != "torque") {
+      throw InputError(YamlWhere(path, kv.second) + ": input = '" +
+                       (kv.second.IsScalar() ? Printable(v) : std::string("(not a scalar)")) +
+                       "': expected torque (inputs tau_m, tau_t [N m]) or voltage (inputs u_m, "
+                       "u_t [V], with the actuator gains kum, kut)");
+    }
+  }
+  const bool voltage = p.structure.input == InputKind::kVoltage;
   std::set<int> seen;
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw InputError(YamlWhere(path, kv.first) + ": a key must be a name");
     const std::string key = kv.first.Scalar();
+    if (key == "input") continue;
     const int idx = ParameterIndexOf(key);
     if (idx < 0) {
-      std::string known;
-      for (const auto& info : kTable) known += std::string(known.empty() ? "" : ", ") + info.name;
+      std::string known = "input";
+      for (const auto& info : kTable) known += std::string(", ") + info.name;
       throw InputError(YamlWhere(path, kv.first) + ": unknown key '" + key +
                        "' (known keys: " + known + ")");
     }
     if (seen.count(idx)) throw InputError(YamlWhere(path, kv.first) + ": duplicate key '" + key + "'");
+    if ((idx == kKum || idx == kKut) && !voltage) {
+      throw InputError(YamlWhere(path, kv.first) + ": " + key +
+                       " is the actuator gain of a voltage-input model [N m/V], but this file is "
+                       "`input: torque` (the default); add `input: voltage` or remove " + key);
+    }
     seen.insert(idx);
     const double v = YamlNumber(path, kv.second, key);
     if (!InDomain(kTable[idx], v)) {
@@ -140,15 +187,34 @@ Parameters LoadParameters(const std::string& path) {
                        DomainText(kTable[idx]) + " [" + kTable[idx].unit + "]");
     }
     p[idx] = v;
+    if (idx >= kKfvNeg) p.structure.negative[static_cast<size_t>(idx - kKfvNeg)] = true;
   }
   std::string missing;
   for (int i = 0; i < kNumParameters; ++i) {
-    if (!seen.count(i)) missing += std::string(missing.empty() ? "" : ", ") + kTable[i].name;
+    if (p.structure.IsActive(i) && !seen.count(i)) {
+      missing += std::string(missing.empty() ? "" : ", ") + kTable[i].name;
+    }
   }
-  if (!missing.empty()) throw InputError(path + ": missing keys: " + missing);
+  if (!missing.empty()) {
+    throw InputError(path + ": missing keys: " + missing +
+                     (voltage && (!seen.count(kKum) || !seen.count(kKut))
+                          ? " (`input: voltage` needs the actuator gains kum, kut [N m/V])"
+                          : ""));
+  }
   const auto problems = ValidateParameters(p);
   if (!problems.empty()) throw InputError(path + ": " + problems.front());
   return p;
+}
+
+void CheckSameInput(const Parameters& model, const std::string& model_source,
+                    const Parameters& plant, const std::string& plant_source) {
+  if (model.structure.input == plant.structure.input) return;
+  const std::string m = InputKindName(model.structure.input);
+  const std::string q = InputKindName(plant.structure.input);
+  throw InputError(plant_source + ": a " + q + "-input plant (`input: " + q + "`), but " +
+                   model_source + " is a " + m + "-input model (`input: " + m +
+                   "`): the controller's inputs would be read in the wrong unit; give both the "
+                   "same `input`");
 }
 
 void SaveParameters(const std::string& path, const Parameters& p,
@@ -156,9 +222,13 @@ void SaveParameters(const std::string& path, const Parameters& p,
   std::ostringstream out;
   for (const auto& line : header) out << "# " << line << "\n";
   out << "# TRMS parameters (keys and units of docs/model.md).\n";
+  if (p.structure.input == InputKind::kVoltage) {
+    out << "input: voltage          # inputs u_m, u_t [V]; torques kum u_m, kut u_t\n";
+  }
   for (int i = 0; i < kNumParameters; ++i) {
+    if (!p.structure.IsActive(i)) continue;
     std::string key = std::string(kTable[i].name) + ":";
-    key.resize(7, ' ');
+    key.resize(std::max<size_t>(7, key.size() + 1), ' ');
     std::string value = FormatDouble(p[i]);
     value.resize(24, ' ');
     out << key << value << "# [" << kTable[i].unit << "] " << kTable[i].meaning << "\n";

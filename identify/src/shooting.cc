@@ -35,6 +35,10 @@ ShootingSegmentCost::ShootingSegmentCost(const SegmentData& data)
     inner_ = std::make_unique<
         ceres::AutoDiffCostFunction<SegmentFunctor, ceres::DYNAMIC, kNx, kCompactBlock>>(
         new SegmentFunctor(data), data.NumResiduals());
+  } else if (data.block_size == kMediumBlock) {
+    inner_ = std::make_unique<
+        ceres::AutoDiffCostFunction<SegmentFunctor, ceres::DYNAMIC, kNx, kMediumBlock>>(
+        new SegmentFunctor(data), data.NumResiduals());
   } else {
     TRMS_DEMAND(data.block_size == kNumParameters);
     inner_ = std::make_unique<

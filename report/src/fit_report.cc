@@ -129,6 +129,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   json params = json::object();
   const bool analysed = fit.ok() && fit.singular_values.size() > 0;
   for (int i = 0; i < kNumParameters; ++i) {
+    if (!fit.start.structure.IsActive(i)) continue;  // not in this model (kum of a torque model)
     const ParameterInfo& info = ParameterTable()[i];
     const int q = FreePosition(fit, i);
     const bool free = q >= 0;
@@ -287,6 +288,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
                 "initial", "estimate", "std error", "95% interval", "rel.se");
   out << line;
   for (int i = 0; i < kNumParameters; ++i) {
+    if (!fit.start.structure.IsActive(i)) continue;  // not in this model
     const ParameterInfo& info = ParameterTable()[i];
     const int q = FreePosition(fit, i);
     std::string tail;

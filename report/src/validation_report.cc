@@ -270,9 +270,10 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
       Figure fig;
       fig.title = name + ": inputs (bounds dotted) and R of the adaptive controller";
       for (int ch = 0; ch < 2; ++ch) {
-        const char* in = ch == 0 ? "tau_m" : "tau_t";
+        const InputKind kind = traces.front().second->input;
+        const char* in = InputName(kind, ch);
         PlotPanel p;
-        p.ylabel = std::string(in) + " [N m]";
+        p.ylabel = std::string(in) + " [" + InputUnit(kind) + "]";
         for (const auto& [csv, tr] : traces) {
           p.lines.push_back({csv, 1, col(csv, in), tr->controller, "lines", ""});
         }

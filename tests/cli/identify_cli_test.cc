@@ -79,7 +79,13 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
   EXPECT_EQ(j.at("status"), "ok");
   const auto& params = j.at("parameters");
   int free = 0;
-  for (const auto& info : ParameterTable()) {
+  // Every parameter of the fitted (torque-input, symmetric) model, and no
+  // structural one it does not have (kum, kut, *_neg).
+  for (int i = kFirstStructural; i < kNumParameters; ++i) {
+    EXPECT_FALSE(params.contains(ParameterTable()[i].name)) << ParameterTable()[i].name;
+  }
+  for (int i = 0; i < kFirstStructural; ++i) {
+    const ParameterInfo& info = ParameterTable()[i];
     const auto& p = params.at(info.name);
     for (const char* key : {"estimate", "std_error", "ci95", "free"}) {
       EXPECT_TRUE(p.contains(key)) << info.name << "." << key;

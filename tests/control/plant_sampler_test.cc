@@ -18,7 +18,8 @@ using trms::testing::TempDir;
 nlohmann::json Report(const Eigen::MatrixXd& cov) {
   nlohmann::json j;
   const Parameters p = NominalParameters();
-  for (int i = 0; i < kNumParameters; ++i) {
+  // Table I's keys: a torque-input model's report has no kum, kut, *_neg.
+  for (int i = 0; i < kFirstStructural; ++i) {
     j["parameters"][ParameterTable()[i].name] = {{"estimate", p[i]}, {"free", i == kA1 || i == kB1}};
   }
   j["free_parameters"] = {"a1", "b1"};

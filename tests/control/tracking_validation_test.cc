@@ -113,7 +113,8 @@ TEST(Validation, MonteCarloIndependentOfThreadCount) {
   const Scenario sc = Short(kShortFig4, dir);
   nlohmann::json rep;
   const Parameters p = NominalParameters();
-  for (int i = 0; i < kNumParameters; ++i) rep["parameters"][ParameterTable()[i].name]["estimate"] = p[i];
+  // Table I's keys: a torque-input model's report has no kum, kut, *_neg.
+  for (int i = 0; i < kFirstStructural; ++i) rep["parameters"][ParameterTable()[i].name]["estimate"] = p[i];
   rep["free_parameters"] = {"a1", "b1", "kfv"};
   rep["covariance"] = {{1e-6, 0, 0}, {0, 4e-6, 0}, {0, 0, 1e-14}};
   const std::string report = dir.Write("report.json", rep.dump());

@@ -130,7 +130,8 @@ TEST(Tuning, RobustOverDrawnPlants) {
   trms::testing::TempDir dir;
   const Parameters p = NominalParameters();
   nlohmann::json rep;
-  for (int i = 0; i < kNumParameters; ++i) rep["parameters"][ParameterTable()[i].name]["estimate"] = p[i];
+  // Table I's keys: a torque-input model's report has no kum, kut, *_neg.
+  for (int i = 0; i < kFirstStructural; ++i) rep["parameters"][ParameterTable()[i].name]["estimate"] = p[i];
   // 5 % standard deviation on the thrust coefficients and the pitch inertia.
   rep["free_parameters"] = {"a1", "kfv", "kfh"};
   const double sa = 0.05 * p.a1, sv = 0.05 * p.kfv, sh = 0.05 * p.kfh;

@@ -108,7 +108,7 @@ TEST(ShootingSegmentCost, JacobiansMatchFiniteDifferences) {
   {
     int k = 0;
     for (int i = 0; i < kNumParameters; ++i) {
-      if (ParameterTable()[i].free_by_default) {
+      if (ParameterSpec::Default().free[i]) {  // Table I's model: no structural parameter
         slot_compact[i] = k;
         theta_compact[k++] = theta[i];
       } else {

@@ -17,7 +17,7 @@ using trms::testing::TempDir;
 std::string Table1Text() {
   std::string s;
   const Parameters p = NominalParameters();
-  for (int i = 0; i < kNumParameters; ++i) {
+  for (int i = 0; i < kFirstStructural; ++i) {  // Table I's keys (torque input, symmetric)
     s += std::string(ParameterTable()[i].name) + ": " + FormatDouble(p[i]) + "\n";
   }
   return s;

@@ -53,6 +53,7 @@ struct ClosedLoopResult {
   std::string controller;  // controller name
   double delta = 0;        // [s]
   double transient = 0;    // the scenario's [s]
+  InputKind input = InputKind::kTorque;  // the plant's: u in N m (tau_m, tau_t) or V (u_m, u_t)
   ClosedLoopStatus status = ClosedLoopStatus::kSuccess;
   double failure_time = 0;  // [s] when not kSuccess
   std::string message;      // the cause when not kSuccess
@@ -82,7 +83,7 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
 
 // Writes the traces as CSV, atomically, with the header
 //   t,w_alpha_v,w_alpha_h,alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t,
-//   tau_m,tau_t,d_v,d_h,R_1,R_2,events
+//   tau_m,tau_t (u_m,u_t for a voltage-input plant),d_v,d_h,R_1,R_2,events
 // (the plant's true state; R_i the diagonal of R; events as FormatEvents,
 // e.g. "rescale:2|saturated", empty when none).
 void WriteTraces(const std::string& path, const ClosedLoopResult& result);

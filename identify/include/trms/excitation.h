@@ -20,7 +20,8 @@ struct ExcitationOptions {
   double duration = 60.0;     // [s]
   double dt = 0.01;           // sample time [s]
   uint64_t seed = 1;
-  // Peak deviation from the hover input [N m]. The default main-motor amplitude
+  // Peak deviation from the hover input [N m] ([V] for a voltage model, see
+  // DefaultExcitation). The default main-motor amplitude
   // moves the pitch by about +-0.1 rad on the Table I model.
   double amplitude_m = 0.005;
   double amplitude_t = 0.003;
@@ -29,10 +30,16 @@ struct ExcitationOptions {
   int num_frequencies = 12;   // multisine lines, log-spaced in [f_min, f_max]
   double prbs_hold = 0.5;     // PRBS minimum hold time [s]
   double step_hold = 5.0;     // step: time between level changes [s]
-  double u_min[kNu] = {-0.03, -0.01};  // input bounds [N m] (docs/model.md's U)
+  double u_min[kNu] = {-0.03, -0.01};  // input bounds [N m] (docs/model.md's U; [V]: see above)
   double u_max[kNu] = {0.03, 0.01};
   bool IsValid(std::string* why) const;
 };
+
+// The defaults above in the input unit of the model `p`: unchanged for a
+// torque-input model; for a voltage-input one the amplitudes and bounds are
+// the same torques in volts (divided by kum, kut), i.e. the same physical
+// experiment. (`trms simulate --amplitude-m/-t` are then in V.)
+ExcitationOptions DefaultExcitation(const Parameters& p);
 
 struct InputSequence {
   std::vector<double> t;        // t_k = k dt

@@ -111,8 +111,12 @@ struct ParameterSpec {
   std::array<double, kNumParameters> upper{};
   std::array<bool, kNumParameters> lower_open{};  // "> lower" (from the domain)
 
-  // ParameterTable(): free_by_default, bounds = the physical domain.
-  static ParameterSpec Default();
+  // ParameterTable(): free_by_default among the parameters `structure` uses
+  // (the structural ones of another model are fixed), bounds = the physical
+  // domain. A voltage-input model also holds b2 fixed: its torques have no
+  // absolute scale otherwise (IsTorqueScale; docs/model.md "Actuator"), and
+  // the gravity moment is the one a static test measures.
+  static ParameterSpec Default(const ModelStructure& structure = ModelStructure());
   std::vector<int> FreeIndices() const;
   int NumFree() const;
 };
@@ -267,7 +271,9 @@ struct FitLog {
 // segment, no input excitation in any log, alpha_v or alpha_h measured in no
 // log, a requested channel or a given noise level for a channel no log has,
 // no free parameter, a start outside the bounds, fewer residuals than
-// unknowns. Numerical outcomes (iteration limit, solver failure) are the
+// unknowns, a log whose input kind (torque / voltage) is not the start's, a
+// free parameter the start's model does not use (kum on a torque-input model,
+// kfh_neg on a symmetric one). Numerical outcomes (iteration limit, solver failure) are the
 // status; a poorly exciting log is a warning naming the parameters.
 FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
                         const ParameterSpec& spec, const FitOptions& options);

@@ -1,10 +1,13 @@
 // Log files: CSV with a header row, SI units (data/README.md).
 //
 //   t,tau_m,tau_t,alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t[,d_v,d_h]
+//   t,u_m,u_t,alpha_v,...                                   (a voltage log)
 //
 // Row k holds the state at t_k and the input applied on [t_k, t_{k+1}). Column
 // order is free; any subset of the state columns may be present (a rig that
-// measures only the angles); t, tau_m and tau_t are required.
+// measures only the angles); t and one pair of input columns are required:
+// tau_m, tau_t [N m] (a torque log) or u_m, u_t [V] (a voltage log, for a
+// parameter file with `input: voltage`), never both.
 #pragma once
 
 #include <array>
@@ -18,7 +21,8 @@ namespace trms {
 struct Log {
   std::string source;                 // file it was read from (for messages)
   std::vector<double> t;              // [s], strictly increasing
-  std::vector<InputVector> u;         // [N m]
+  InputKind input = InputKind::kTorque;  // tau_m,tau_t [N m] or u_m,u_t [V]
+  std::vector<InputVector> u;         // [N m] or [V] (input)
   std::vector<StateVector> x;         // [rad, rad/s]; unmeasured entries are 0
   std::array<bool, kNx> measured{};   // which state columns the log has
   bool has_disturbance = false;
@@ -37,7 +41,12 @@ struct LogReadOptions {
 // columns, duplicate columns and ragged rows.
 Log ReadLog(const std::string& path, const LogReadOptions& options = LogReadOptions());
 
-// Writes a log atomically. `columns` are the state columns written (default:
+// Throws InputError when the log's input kind is not the model's: a voltage
+// log for a torque-input parameter file or the reverse, naming the log, its
+// input columns and `params_source` (the parameter file).
+void CheckLogInput(const Log& log, const Parameters& p, const std::string& params_source);
+
+// Writes a log atomically (input columns by log.input). `columns` are the state columns written (default:
 // those measured in the log); d_v,d_h are written when has_disturbance.
 void WriteLog(const std::string& path, const Log& log);
 

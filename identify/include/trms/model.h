@@ -9,6 +9,7 @@
 // their derivatives anywhere in trms.
 #pragma once
 
+#include <array>
 #include <cmath>
 
 #include <Eigen/Core>
@@ -25,7 +26,8 @@ constexpr int kNy = 2;  // outputs
 
 // State components (also the log's column order after t and the inputs).
 enum StateIndex : int { kAlphaV = 0, kAlphaH, kDAlphaV, kDAlphaH, kOmegaM, kOmegaT };
-// Input components.
+// Input components: the motor torques (tau_m, tau_t) of a torque-input model,
+// the motor voltages (u_m, u_t) of a voltage-input one (InputKind).
 enum InputIndex : int { kTauM = 0, kTauT };
 
 using StateVector = Eigen::Matrix<double, kNx, 1>;
@@ -38,7 +40,9 @@ using InputMatrix = Eigen::Matrix<double, kNx, kNu>;
 // Names used in logs, reports and traces.
 const char* StateName(int i);  // alpha_v, alpha_h, dalpha_v, dalpha_h, omega_m, omega_t
 const char* StateUnit(int i);  // rad, rad, rad/s, rad/s, rad/s, rad/s
-const char* InputName(int i);  // tau_m, tau_t
+const char* InputName(int i);  // tau_m, tau_t (the torque-input names)
+const char* InputName(InputKind kind, int i);  // tau_m, tau_t or u_m, u_t
+const char* InputUnit(InputKind kind);  // "N m" or "V"
 const char* DisturbanceName(int i);  // d_v, d_h
 
 // The mass matrix M(q) of docs/model.md (it depends on the pitch only):
@@ -100,10 +104,13 @@ bool SolveSpd4(const Eigen::Matrix<T, 4, 4>& M, const Eigen::Matrix<T, 4, 1>& b,
 }
 
 struct TrmsModel {
-  // x: state (6) [rad, rad/s], u: input torques (2) [N m], d: disturbance
-  // torques on pitch and yaw (2) [N m]; writes xdot (6). Returns false when the
-  // state is outside the model's domain (M not positive definite, ground-effect
-  // denominator not positive) or a value is not finite.
+  // x: state (6) [rad, rad/s], u: inputs (2): the motor torques [N m], or the
+  // motor voltages [V] of a voltage-input model (torque = kum u_m, kut u_t);
+  // d: disturbance torques on pitch and yaw (2) [N m]; writes xdot (6).
+  // Returns false when the state is outside the model's domain (M not positive
+  // definite, ground-effect denominator not positive) or a value is not finite.
+  // With p.structure's defaults (torque input, symmetric propellers) this is
+  // Table I's model exactly: the structural parameters are not read.
   template <typename T>
   bool operator()(const T* x, const T* u, const T* d, const ParameterSet<T>& p, T* xdot) const {
     using std::abs;
@@ -126,19 +133,34 @@ struct TrmsModel {
     const T c31 = -p.a7 * dh * s;
 
     // Thrust and drag: k w|w| is C1, kept exact. sgn(v) -> tanh(v / eps_f).
+    // Asymmetric propellers: a coefficient with a negative-speed branch takes
+    // it where its rotor turns backwards (k w|w| stays C1: 0 with slope 0 at 0).
+    const std::array<bool, kNumNegative>& neg = p.structure.negative;
+    const bool wm_back = wm < T(0);
+    const bool wt_back = wt < T(0);
+    const T& kfv = neg[0] && wm_back ? p.kfv_neg : p.kfv;
+    const T& kfh = neg[1] && wt_back ? p.kfh_neg : p.kfh;
+    const T& ktv = neg[2] && wm_back ? p.ktv_neg : p.ktv;
+    const T& ktm = neg[3] && wm_back ? p.ktm_neg : p.ktm;
+    const T& kth = neg[4] && wt_back ? p.kth_neg : p.kth;
+    const T& ktt = neg[5] && wt_back ? p.ktt_neg : p.ktt;
     const T wm2 = wm * abs(wm);
     const T wt2 = wt * abs(wt);
     const T ratio = p.r_mr / (T(4) * (p.H + p.lm * s));
     const T ground = T(1) / (T(1) - ratio * ratio);
-    const T Tm = p.lm * p.kfv * wm2 * ground;
+    const T Tm = p.lm * kfv * wm2 * ground;
+    // The actuator: the motor torques from the input.
+    const bool volts = p.structure.input == InputKind::kVoltage;
+    const T tau_m = volts ? T(p.kum * u[0]) : u[0];
+    const T tau_t = volts ? T(p.kut * u[1]) : u[1];
 
     Eigen::Matrix<T, 4, 1> rhs;
-    rhs(0) = Tm - p.ktt * wt2 - p.Bv * dv - p.Fv * tanh(dv / p.eps_f) - p.kg * Tm * dh * c +
+    rhs(0) = Tm - ktt * wt2 - p.Bv * dv - p.Fv * tanh(dv / p.eps_f) - p.kg * Tm * dh * c +
              d[0] - (c12 * dh + p.b2 * s + p.b1 * c);
-    rhs(1) = p.lt * p.kfh * wt2 * c - p.ktm * wm2 * c - p.Bh * dh - p.Fh * tanh(dh / p.eps_f) -
+    rhs(1) = p.lt * kfh * wt2 * c - ktm * wm2 * c - p.Bh * dh - p.Fh * tanh(dh / p.eps_f) -
              p.Cc * (x[kAlphaH] - p.ah0) + d[1] - c21 * dv;
-    rhs(2) = u[0] - p.ktv * wm2 - p.Bmr * wm - c31 * dv;
-    rhs(3) = u[1] - p.kth * wt2 - p.Btr * wt;
+    rhs(2) = tau_m - ktv * wm2 - p.Bmr * wm - c31 * dv;
+    rhs(3) = tau_t - kth * wt2 - p.Btr * wt;
 
     // M is SPD over the valid domain: solve by Cholesky, never invert.
     Eigen::Matrix<T, 4, 1> acc;
@@ -180,7 +202,7 @@ Linearization Linearize(const Parameters& p, const StateVector& x, const InputVe
                         const DisturbanceVector& d = DisturbanceVector::Zero());
 
 // An equilibrium at fixed angles: x = (alpha_v, alpha_h, 0, 0, omega_m,
-// omega_t), u = (tau_m, tau_t) with f(x, u, 0) = 0, found by Newton's method on
+// omega_t), u = (tau_m, tau_t) (volts for a voltage-input model) with f(x, u, 0) = 0, found by Newton's method on
 // the autodiff Jacobian of the model. The hover of docs/model.md is
 // ComputeEquilibrium(p, 0, 0).
 struct Equilibrium {

@@ -86,6 +86,9 @@ double ScalarValue(const ceres::Jet<T, N>& v) {
 // 6 + 29 = 35, and one RK4 step of the model costs ~25 % less (measured:
 // ~43 vs ~60 us). With more free parameters the block holds all 29.
 constexpr int kCompactBlock = 24;
+// The next size, for the default set of a voltage-input model with
+// asymmetric propellers (24 + kum, kut + 6 negative-speed coefficients).
+constexpr int kMediumBlock = 32;
 
 inline std::array<int, kNumParameters> IdentitySlots() {
   std::array<int, kNumParameters> s{};
@@ -134,6 +137,7 @@ class SegmentFunctor {
     const Log& log = *data_.log;
     using std::exp;
     ParameterSet<T> p;
+    p.structure = data_.constant.structure;
     for (int i = 0; i < kNumParameters; ++i) {
       const int k = data_.slot[i];
       if (k < 0) {
@@ -147,6 +151,7 @@ class SegmentFunctor {
     // Ceres then rejects the step, so the fit never leaves the domain and its
     // result is always a valid parameter file.
     Parameters value;
+    value.structure = p.structure;
     for (int i = 0; i < kNumParameters; ++i) value[i] = ScalarValue(p[i]);
     if (!ValidateParameters(value).empty()) return false;
     T x[kNx];
