@@ -161,6 +161,38 @@ TEST(Tuning, RobustOverDrawnPlants) {
   EXPECT_LE(r.best_cost, r.start_cost);
 }
 
+// A controller designed on a torque model outputs torques: plants that read
+// volts (a voltage model's report, a scenario's voltage plant) are refused
+// before any run, naming their source; the library checks what the CLI does.
+TEST(Tuning, PlantsMustTakeTheModelsInput) {
+  trms::testing::TempDir dir;
+  const Parameters v = LoadParameters(SourcePath("data/params/voltage_example.yaml"));
+  nlohmann::json rep;
+  for (int i = 0; i < kNumParameters; ++i) {
+    if (v.structure.IsActive(i)) rep["parameters"][ParameterTable()[i].name]["estimate"] = v[i];
+  }
+  rep["free_parameters"] = {"kum"};
+  rep["covariance"] = {{1e-8}};
+  const std::string report = dir.Write("volts.json", rep.dump());
+  const ControllerConfig start = LoadControllerConfig(SourcePath("data/controllers/default.yaml"));
+  const Scenario sc = LoadScenario(dir.Write("s.yaml", trms::testing::kShortScenario));
+  TuningOptions o;
+  o.robust = 2;
+  o.budget = 10;
+  o.distribution = LoadPlantDistribution(report);
+  EXPECT_EQ(o.distribution->estimate.structure.input, InputKind::kVoltage);
+  try {
+    Tune(NominalParameters(), start, {sc}, o);
+    ADD_FAILURE() << "a voltage plant under a torque model was tuned";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr(report));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("voltage-input plant"));
+  }
+  // The voltage model with its own report runs.
+  const ControllerConfig vstart = LoadControllerConfig(SourcePath("data/controllers/voltage.yaml"));
+  EXPECT_NO_THROW(Tune(v, vstart, {sc}, o));
+}
+
 TEST(Tuning, BoundsFromTheControllerFilesTuningSection) {
   trms::testing::TempDir dir;
   const std::string base = trms::testing::Slurp(SourcePath("data/controllers/default.yaml"));
