@@ -46,8 +46,9 @@ Log ReadLog(const std::string& path, const LogReadOptions& options = LogReadOpti
 // input columns and `params_source` (the parameter file).
 void CheckLogInput(const Log& log, const Parameters& p, const std::string& params_source);
 
-// Writes a log atomically (input columns by log.input). `columns` are the state columns written (default:
-// those measured in the log); d_v,d_h are written when has_disturbance.
+// Writes a log atomically: the input columns of log.input (tau_m,tau_t or
+// u_m,u_t), the state columns measured in the log, and d_v,d_h when
+// has_disturbance.
 void WriteLog(const std::string& path, const Log& log);
 
 // Parses a comma-separated list of state column names ("alpha_v,alpha_h");

@@ -202,8 +202,9 @@ Linearization Linearize(const Parameters& p, const StateVector& x, const InputVe
                         const DisturbanceVector& d = DisturbanceVector::Zero());
 
 // An equilibrium at fixed angles: x = (alpha_v, alpha_h, 0, 0, omega_m,
-// omega_t), u = (tau_m, tau_t) (volts for a voltage-input model) with f(x, u, 0) = 0, found by Newton's method on
-// the autodiff Jacobian of the model. The hover of docs/model.md is
+// omega_t), u = (tau_m, tau_t) (u_m, u_t in V for a voltage-input model) with
+// f(x, u, 0) = 0, found by Newton's method on the autodiff Jacobian of the
+// model. The hover of docs/model.md is
 // ComputeEquilibrium(p, 0, 0).
 struct Equilibrium {
   StateVector x = StateVector::Zero();
