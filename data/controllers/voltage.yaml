@@ -5,7 +5,8 @@
 #   R: default.yaml's R0 = diag(10, 10) per (N m)^2 expressed per V^2 with the example's
 #      actuator gains (kum = 0.015, kut = 0.004 N m/V): 10 kum^2 = 2.25e-3, 10 kut^2 = 1.6e-4.
 #      On voltage_example.yaml this is default.yaml's controller on table1.yaml, input for input.
-# Q, mu, gamma, the R bounds and the c^ filter are default.yaml's (dimensionless or per state).
+# Q, mu, gamma, the R bounds, the c^ filter and step 4's trajectory-aware target (with its
+# reference prefilter) are default.yaml's (dimensionless, per state or in seconds).
 type:        rh_lqr
 delta:       0.01
 Q:           [30, 30, 3, 3, 1e-8, 1e-8]
@@ -19,3 +20,5 @@ u_min:       [-2, -2.5]    # [V]
 u_max:       [2, 2.5]      # [V]
 rcond_min:   1e-9
 c_hat_filter: 0.1      # [s]
+reference_mode: trajectory
+reference_filter: 0.2  # [s]

@@ -28,15 +28,39 @@ int IndexOrThrow(const std::string& name) {
   return i;
 }
 
-py::list Keys() {
+// The parameters of p's model: a torque-input, symmetric set has no kum, kut
+// or *_neg (p.structure, parameters.h), so the mapping shows exactly the keys
+// of its file.
+std::vector<int> ActiveIndices(const Parameters& p) {
+  std::vector<int> v;
+  for (int i = 0; i < kNumParameters; ++i) {
+    if (p.structure.IsActive(i)) v.push_back(i);
+  }
+  return v;
+}
+
+// The index of a parameter p's model uses; a known parameter the model does
+// not use is a KeyError naming the model's input kind.
+int ActiveIndexOrThrow(const Parameters& p, const std::string& name) {
+  const int i = IndexOrThrow(name);
+  if (!p.structure.IsActive(i)) {
+    ThrowUnknownKey("parameter '" + name + "' is not part of this model (input: " +
+                    InputKindName(p.structure.input) +
+                    (p.structure.Asymmetric() ? ", asymmetric propellers" : ", symmetric propellers") +
+                    "); load a parameter file that has it");
+  }
+  return i;
+}
+
+py::list Keys(const Parameters& p) {
   py::list l;
-  for (const ParameterInfo& p : ParameterTable()) l.append(py::str(p.name));
+  for (int i : ActiveIndices(p)) l.append(py::str(ParameterTable()[i].name));
   return l;
 }
 
 py::dict ToDict(const Parameters& p) {
   py::dict d;
-  for (int i = 0; i < kNumParameters; ++i) d[py::str(ParameterTable()[i].name)] = p[i];
+  for (int i : ActiveIndices(p)) d[py::str(ParameterTable()[i].name)] = p[i];
   return d;
 }
 
@@ -44,7 +68,7 @@ void Update(Parameters* p, const py::dict& values) {
   for (auto item : values) {
     if (!py::isinstance<py::str>(item.first)) ThrowValueError("Params: keys must be parameter names (str)");
     const std::string name = item.first.cast<std::string>();
-    (*p)[IndexOrThrow(name)] = FiniteNumber(item.second, name);
+    (*p)[ActiveIndexOrThrow(*p, name)] = FiniteNumber(item.second, name);
   }
 }
 
@@ -195,31 +219,36 @@ void BindModel(py::module_& m) {
              return p;
            }),
            py::arg("values") = py::none())
-      .def("__getitem__", [](const Parameters& p, const std::string& k) { return p[IndexOrThrow(k)]; })
+      .def("__getitem__", [](const Parameters& p, const std::string& k) { return p[ActiveIndexOrThrow(p, k)]; })
       .def("__setitem__", [](Parameters& p, const std::string& k, py::handle v) {
-        const int i = IndexOrThrow(k);
+        const int i = ActiveIndexOrThrow(p, k);
         p[i] = FiniteNumber(v, k);
       })
-      .def("__contains__", [](const Parameters&, py::handle k) {
-        return py::isinstance<py::str>(k) && ParameterIndexOf(k.cast<std::string>()) >= 0;
+      .def("__contains__", [](const Parameters& p, py::handle k) {
+        if (!py::isinstance<py::str>(k)) return false;
+        const int i = ParameterIndexOf(k.cast<std::string>());
+        return i >= 0 && p.structure.IsActive(i);
       })
-      .def("__len__", [](const Parameters&) { return static_cast<int>(kNumParameters); })
-      .def("__iter__", [](const Parameters&) { return Keys().attr("__iter__")(); })
-      .def("keys", [](const Parameters&) { return Keys(); })
+      .def("__len__", [](const Parameters& p) { return static_cast<int>(ActiveIndices(p).size()); })
+      .def("__iter__", [](const Parameters& p) { return Keys(p).attr("__iter__")(); })
+      .def("keys", [](const Parameters& p) { return Keys(p); })
       .def("values", [](const Parameters& p) {
         py::list l;
-        for (int i = 0; i < kNumParameters; ++i) l.append(p[i]);
+        for (int i : ActiveIndices(p)) l.append(p[i]);
         return l;
       })
       .def("items", [](const Parameters& p) {
         py::list l;
-        for (int i = 0; i < kNumParameters; ++i) l.append(py::make_tuple(ParameterTable()[i].name, p[i]));
+        for (int i : ActiveIndices(p)) l.append(py::make_tuple(ParameterTable()[i].name, p[i]));
         return l;
       })
       .def("get", [](const Parameters& p, const std::string& k, py::object dflt) -> py::object {
         const int i = ParameterIndexOf(k);
-        return i < 0 ? dflt : py::float_(p[i]);
+        return i < 0 || !p.structure.IsActive(i) ? dflt : py::float_(p[i]);
       }, py::arg("key"), py::arg("default") = py::none())
+      .def_property_readonly("input", [](const Parameters& p) {
+        return std::string(InputKindName(p.structure.input));
+      }, "the model's input kind: 'torque' (u in N m) or 'voltage' (u in V, torque = kum u_m, kut u_t)")
       .def("update", [](Parameters& p, const py::dict& d) { Update(&p, d); })
       .def("to_dict", &ToDict)
       .def("copy", [](const Parameters& p) { return p; })
@@ -228,21 +257,24 @@ void BindModel(py::module_& m) {
       .def("__eq__", [](const Parameters& a, py::handle b) {
         if (!py::isinstance<Parameters>(b)) return false;
         const Parameters& o = b.cast<const Parameters&>();
-        for (int i = 0; i < kNumParameters; ++i) {
+        if (a.structure != o.structure) return false;
+        for (int i : ActiveIndices(a)) {
           if (!(a[i] == o[i])) return false;
         }
         return true;
       })
       .def("__repr__", [](const Parameters& p) {
         std::string s = "trms.Params({";
-        for (int i = 0; i < kNumParameters; ++i) {
-          s += std::string(i ? ", " : "") + "'" + ParameterTable()[i].name + "': " + FormatDouble(p[i]);
+        bool first = true;
+        for (int i : ActiveIndices(p)) {
+          s += std::string(first ? "" : ", ") + "'" + ParameterTable()[i].name + "': " + FormatDouble(p[i]);
+          first = false;
         }
         return s + "})";
       })
-      .def_property_readonly("units", [](const Parameters&) {
+      .def_property_readonly("units", [](const Parameters& p) {
         py::dict d;
-        for (const ParameterInfo& i : ParameterTable()) d[py::str(i.name)] = py::str(i.unit);
+        for (int i : ActiveIndices(p)) d[py::str(ParameterTable()[i].name)] = py::str(ParameterTable()[i].unit);
         return d;
       }, "name -> SI unit")
       .def("unit", [](const Parameters&, const std::string& k) {

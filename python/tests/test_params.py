@@ -91,3 +91,40 @@ def test_equilibrium(table1):
     e = trms.equilibrium(table1)
     assert e["converged"] and e["x"].shape == (6,) and e["u"].shape == (2,)
     assert np.all(e["x"][:4] == 0) or np.allclose(e["x"][:4], 0, atol=1e-12)
+
+
+def test_voltage_model_has_its_actuator_and_a_torque_model_has_not(table1, tmp_path):
+    v = trms.load_params(data("params/voltage_example.yaml"))
+    assert v.input == "voltage" and "kum" in v and "kut" in v
+    assert v["kum"] == 0.015 and v.units["kum"] == "N m/V"
+    # Exactly the file's keys (its `input:` line aside).
+    with open(data("params/voltage_example.yaml")) as f:
+        lines = [l.split("#")[0].strip() for l in f]
+    keys = {l.split(":", 1)[0] for l in lines if ":" in l} - {"input"}
+    assert set(v.keys()) == keys and len(v) == len(keys)
+    t = trms.load_params(table1)
+    assert t.input == "torque" and "kum" not in t and len(t) == len(v) - 2
+    assert t.get("kum") is None
+    with pytest.raises(KeyError, match="not part of this model"):
+        t["kum"]
+    with pytest.raises(ValueError, match="not part of this model"):
+        t["kut"] = 0.004
+    assert t != v
+    out = tmp_path / "v.yaml"
+    trms.save_params(out, v)
+    assert trms.load_params(str(out)) == v
+
+
+def test_controller_on_a_voltage_model_gives_volts():
+    v = trms.load_params(data("params/voltage_example.yaml"))
+    c = trms.Controller(model=v, controller=data("controllers/voltage.yaml"))
+    hover = trms.equilibrium(v)
+    u = c.step(0.0, hover["x"], (0.1, 0.0))
+    info = c.info
+    assert list(info["u_min"]) == [-2.0, -2.5] and list(info["u_max"]) == [2.0, 2.5]
+    assert np.all(u >= info["u_min"]) and np.all(u <= info["u_max"])
+    # The same loop on the torque model gives the same motion: u volts = torque / k.
+    t = trms.load_params(data("params/table1.yaml"))
+    ct = trms.Controller(model=t, controller=data("controllers/default.yaml"))
+    ut = ct.step(0.0, trms.equilibrium(t)["x"], (0.1, 0.0))
+    np.testing.assert_allclose(u * [v["kum"], v["kut"]], ut, rtol=1e-9, atol=1e-12)
