@@ -53,7 +53,7 @@ void PlotLog(const Log& log, const std::string& csv_path, const std::string& png
   Figure fig;
   fig.title = title;
   auto add = [&](PlotPanel& panel, const std::string& col, const std::string& label) {
-    panel.lines.push_back({csv_path, 1, CsvColumn(csv_path, col), label, "lines"});
+    panel.lines.push_back({csv_path, 1, CsvColumn(csv_path, col), label, "lines", ""});
   };
   PlotPanel angles{"angle [rad]", {}, {}};
   PlotPanel rates{"rate [rad/s]", {}, {}};
