@@ -24,6 +24,9 @@ if(TRMS_BUILD_TESTS)
       target_compile_definitions(trms_${unit}_tests PRIVATE
         TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}"
         TRMS_BINARY="$<TARGET_FILE:trms>" TRMS_MPIEXEC="${TRMS_MPIEXEC}")
+      if(TRMS_FUZZ OR TRMS_SANITIZE)
+        target_compile_definitions(trms_${unit}_tests PRIVATE TRMS_SANITIZED_TESTS=1)
+      endif()
       add_dependencies(trms_${unit}_tests trms)
       gtest_discover_tests(trms_${unit}_tests DISCOVERY_TIMEOUT 60
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR} PROPERTIES TIMEOUT ${_timeout})

@@ -322,9 +322,10 @@ TEST(Fit, NoiseFreeLogsRecoverTheTruthToOnePpm) {
 // no standard error, and --auto-fix must end with a determined fit.
 TEST(Fit, AnglesOnlyLogsFlagTheRotorScale) {
   const Parameters truth = Truth();
+  const double seconds = trms::testing::LogSeconds(20.0, 10.0);
   std::vector<IdentifyLog> train = {
-      {"ms", MakeLog(truth, ExcitationType::kMultisine, 1, 20.0, 0.001, "alpha_v,alpha_h")},
-      {"prbs", MakeLog(truth, ExcitationType::kPrbs, 2, 20.0, 0.001, "alpha_v,alpha_h")}};
+      {"ms", MakeLog(truth, ExcitationType::kMultisine, 1, seconds, 0.001, "alpha_v,alpha_h")},
+      {"prbs", MakeLog(truth, ExcitationType::kPrbs, 2, seconds, 0.001, "alpha_v,alpha_h")}};
   IdentifyOptions o;
   o.fit.num_threads = 2;
   o.auto_fix = true;

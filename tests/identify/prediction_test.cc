@@ -152,11 +152,12 @@ TEST(ClosedLoop, TheRigIsOpenLoopUnstableAtItsHover) {
 TEST(ClosedLoop, FreeRunDivergesAndThePredictionFitsFullState) {
   const Parameters truth = UnstableRig();
   const std::string all = "alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t";
+  const double seconds = 30.0, train_seconds = trms::testing::LogSeconds(30.0, 20.0);
   std::vector<IdentifyLog> train = {
-      {"cl_prbs", ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 30.0, 0.001, all)},
-      {"cl_ms", ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 30.0, 0.001, all)}};
+      {"cl_prbs", ClosedLoopLog(truth, ExcitationType::kPrbs, 1, train_seconds, 0.001, all)},
+      {"cl_ms", ClosedLoopLog(truth, ExcitationType::kMultisine, 2, train_seconds, 0.001, all)}};
   std::vector<IdentifyLog> held = {
-      {"cl_chirp", ClosedLoopLog(truth, ExcitationType::kChirp, 3, 30.0, 0.001, all)}};
+      {"cl_chirp", ClosedLoopLog(truth, ExcitationType::kChirp, 3, seconds, 0.001, all)}};
   // Started 10 % off on every free parameter; what the closed loop leaves
   // unexcited is held by --auto-fix.
   Parameters start = truth;
@@ -187,7 +188,7 @@ TEST(ClosedLoop, FreeRunDivergesAndThePredictionFitsFullState) {
   const auto fit = ByChannel(v.prediction.scores);
   EXPECT_GE(fit.at(kAlphaV), 95.0);
   EXPECT_GE(fit.at(kAlphaH), 95.0);
-  EXPECT_EQ(v.prediction.window_starts.size(), 30u);
+  EXPECT_EQ(v.prediction.window_starts.size(), static_cast<size_t>(seconds));
   std::printf("full state: free run diverged at t = %.2f s; 1 s prediction alpha_v %.2f %%, "
               "alpha_h %.2f %%\n", v.divergence.at_s, fit.at(kAlphaV), fit.at(kAlphaH));
 }
@@ -196,11 +197,13 @@ TEST(ClosedLoop, FreeRunDivergesAndThePredictionFitsFullState) {
 // window's start are estimated from the past angles alone.
 TEST(ClosedLoop, ThePredictionFitsAnglesOnly) {
   const Parameters truth = UnstableRig();
+  const double seconds = 30.0, train_seconds = trms::testing::LogSeconds(30.0, 20.0);
+  const std::string angles = "alpha_v,alpha_h";
   std::vector<IdentifyLog> train = {
-      {"cl_prbs", ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 30.0, 0.001, "alpha_v,alpha_h")},
-      {"cl_ms", ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 30.0, 0.001, "alpha_v,alpha_h")}};
+      {"cl_prbs", ClosedLoopLog(truth, ExcitationType::kPrbs, 1, train_seconds, 0.001, angles)},
+      {"cl_ms", ClosedLoopLog(truth, ExcitationType::kMultisine, 2, train_seconds, 0.001, angles)}};
   std::vector<IdentifyLog> held = {
-      {"cl_chirp", ClosedLoopLog(truth, ExcitationType::kChirp, 3, 30.0, 0.001, "alpha_v,alpha_h")}};
+      {"cl_chirp", ClosedLoopLog(truth, ExcitationType::kChirp, 3, seconds, 0.001, angles)}};
   Parameters start = truth;
   for (int i : ParameterSpec::Default().FreeIndices()) start[i] *= 1.1;
   IdentifyOptions o;
@@ -322,11 +325,12 @@ TEST(ResidualTests, FlagTheYawOfAPlantWithAStiffeningCable) {
 // 10 Hz logs: angles only, inputs held for 0.1 s, RK4 with 10 substeps.
 TEST(TenHertz, AnglesOnlyLogsFitAndPredict) {
   const Parameters truth = Truth();
+  const double seconds = trms::testing::LogSeconds(60.0, 30.0);
   auto make = [&](ExcitationType type, uint64_t seed) {
     const Equilibrium hover = ComputeEquilibrium(truth, 0, 0);
     ExcitationOptions eo;
     eo.type = type;
-    eo.duration = 60;
+    eo.duration = seconds;
     eo.dt = 0.1;
     eo.seed = seed;
     ExperimentOptions xo;
@@ -349,7 +353,7 @@ TEST(TenHertz, AnglesOnlyLogsFitAndPredict) {
   ASSERT_TRUE(r.ok) << r.message;
   const LogValidation& v = r.validation.back();
   ASSERT_TRUE(v.prediction.ok) << v.prediction.message;
-  EXPECT_EQ(v.prediction.window_starts.size(), 60u);
+  EXPECT_EQ(v.prediction.window_starts.size(), static_cast<size_t>(seconds));
   const auto fit = ByChannel(v.prediction.scores);
   EXPECT_GE(fit.at(kAlphaV), 95.0);
   EXPECT_GE(fit.at(kAlphaH), 95.0);

@@ -33,6 +33,19 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// The sanitizer build (scripts/sanitize.sh: ASan + UBSan + fuzzer coverage)
+// runs an identification 25-35x slower than Release. The heaviest tests fit
+// shorter logs there: the same code paths and the same thresholds; the Release
+// suite runs them at full length.
+#if defined(TRMS_SANITIZED_TESTS)
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
+inline double LogSeconds(double release, double sanitized) {
+  return kSanitizedBuild ? sanitized : release;
+}
+
 inline std::string SourcePath(const std::string& rel) { return std::string(TRMS_SOURCE_DIR) + "/" + rel; }
 
 }  // namespace trms::testing
