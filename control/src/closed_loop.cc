@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -75,6 +76,20 @@ std::string OutOfBounds(const StateVector& x, const ClosedLoopOptions& o) {
   }
   return ss.str();
 }
+// A scenario's measurement must feed the estimator the channels it expects.
+void CheckMeasurement(const Scenario& s, const Controller& c) {
+  if (!s.measurement.enabled) return;
+  const std::vector<int>& want = c.config().estimator.measured;
+  if (s.measurement.channels == want) return;
+  auto names = [](const std::vector<int>& v) {
+    std::string out = "[";
+    for (size_t j = 0; j < v.size(); ++j) out += (j ? ", " : "") + std::string(StateName(v[j]));
+    return out + "]";
+  };
+  throw InputError(s.measurement.where + ": measurement.channels = " + names(s.measurement.channels) +
+                   ": the controller's estimator.measured is " + names(want) +
+                   " (the same channels in the same order)");
+}
 }  // namespace
 
 ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant,
@@ -102,10 +117,22 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
   res.rescales.reserve(rows);
   res.step_time_s.reserve(rows);
 
+  const bool estimating = controller.has_estimator();
+  if (estimating) {
+    res.x_hat.reserve(rows);
+    CheckMeasurement(scenario, controller);
+  }
+  const MeasurementModel& meas = scenario.measurement;
+  std::mt19937_64 meas_rng(meas.seed ^ 0xD1B54A32D192ED03ULL);
+
   res.input = plant.structure.input;
   Simulator sim(plant, options.simulator);
   sim.Reset(0.0, scenario.InitialState(plant));
-  controller.Reset();
+  if (estimating) {
+    controller.ResetWithEstimate(scenario.InitialState(plant));
+  } else {
+    controller.Reset();
+  }
   const DisturbanceFn disturbance = [&scenario](double t) { return scenario.Disturbance(t); };
   std::mt19937_64 rng(scenario.noise.seed ^ 0x9E3779B97F4A7C15ULL);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -133,7 +160,23 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
     } else {
       ref.w = w;
     }
-    const InputVector u = controller.Step(t, xm, w, w_prev, ref);
+    InputVector u;
+    if (estimating) {
+      MeasurementVector y = controller.estimator().Select(x);
+      if (meas.enabled) {
+        for (int j = 0; j < y.size(); ++j) {
+          const int i = meas.channels[static_cast<size_t>(j)];
+          if (meas.sigma(i) > 0) y(j) += meas.sigma(i) * normal(meas_rng);
+          if (meas.step(i) > 0) y(j) = meas.step(i) * std::round(y(j) / meas.step(i));
+        }
+      }
+      xm.setZero();
+      for (int j = 0; j < y.size(); ++j) xm(controller.config().estimator.measured[static_cast<size_t>(j)]) = y(j);
+      u = controller.StepMeasured(t, y, w, w_prev, ref);
+      res.x_hat.push_back(controller.estimator().x_hat_updated());
+    } else {
+      u = controller.Step(t, xm, w, w_prev, ref);
+    }
     TRMS_DEMAND_MSG(u.allFinite(), std::string(controller.name()) + " returned a non-finite input");
     const StepInfo& info = controller.last_step();
     res.t.push_back(t);
@@ -163,6 +206,18 @@ ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant
   res.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return res;
+}
+
+StateVector EstimationRmse(const ClosedLoopResult& r, double t_from) {
+  StateVector sum = StateVector::Zero();
+  long n = 0;
+  for (size_t k = 0; k < r.x_hat.size() && k < r.x.size(); ++k) {
+    if (r.t[k] < t_from - 1e-9) continue;
+    sum += (r.x_hat[k] - r.x[k]).cwiseAbs2();
+    ++n;
+  }
+  if (n == 0) return StateVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  return (sum / static_cast<double>(n)).cwiseSqrt();
 }
 
 void WriteTraces(const std::string& path, const ClosedLoopResult& r) {

@@ -1,5 +1,7 @@
 #include "trms/controller.h"
 
+#include <chrono>
+
 #include "trms/errors.h"
 #include "trms/lqr_hover.h"
 #include "trms/rh_lqr.h"
@@ -46,13 +48,38 @@ bool Controller::Saturate(InputVector* u) const {
   return changed;
 }
 
+void Controller::AttachEstimator(const Parameters& model) {
+  if (!config_.estimator.enabled()) return;
+  estimator_.emplace(config_.estimator, model, config_.delta);
+}
+
+void Controller::ResetWithEstimate(const StateVector& x0) {
+  Reset();
+  if (estimator_) estimator_->Reset(x0);
+}
+
+InputVector Controller::StepMeasured(double t, const MeasurementVector& y,
+                                     const OutputVector& w_now, const OutputVector& w_prev,
+                                     const ReferenceSample& ref) {
+  TRMS_DEMAND(estimator_.has_value());
+  const auto start = std::chrono::steady_clock::now();
+  estimator_->Update(y);
+  const InputVector u = Step(t, estimator_->x_hat(), w_now, w_prev, ref);
+  estimator_->Predict(u);
+  last_.elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return u;
+}
+
 std::unique_ptr<Controller> MakeController(const ControllerConfig& config, const Parameters& model) {
+  std::unique_ptr<Controller> c;
   switch (config.type) {
-    case ControllerType::kRhLqr: return std::make_unique<RhLqr>(config, model);
-    case ControllerType::kLqrHover: return std::make_unique<LqrHover>(config, model);
+    case ControllerType::kRhLqr: c = std::make_unique<RhLqr>(config, model); break;
+    case ControllerType::kLqrHover: c = std::make_unique<LqrHover>(config, model); break;
   }
-  TRMS_DEMAND(false);
-  return nullptr;
+  TRMS_DEMAND(c != nullptr);
+  c->AttachEstimator(model);
+  return c;
 }
 
 }  // namespace trms

@@ -1,5 +1,6 @@
 #include "trms/controller_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -95,6 +96,139 @@ InputVector ReadInputVector(const std::string& path, const YAML::Node& node,
   return InputVector(v[0], v[1]);
 }
 
+// The estimator's domain; the reason (naming estimator.KEY) or "".
+std::string EstimatorInvalid(const EstimatorConfig& e) {
+  if (e.measured.empty() || e.measured.size() > static_cast<size_t>(kNx)) {
+    return "estimator.measured: expected 1 to 6 state names, got " +
+           std::to_string(e.measured.size());
+  }
+  std::set<int> seen;
+  for (int i : e.measured) {
+    if (i < 0 || i >= kNx) return "estimator.measured: state index " + std::to_string(i) + " out of range";
+    if (!seen.insert(i).second) {
+      return std::string("estimator.measured: ") + StateName(i) + " listed twice";
+    }
+  }
+  for (int i = 0; i < kNz; ++i) {
+    if (!(e.process_noise(i) >= 0 && e.process_noise(i) <= 1e6)) {
+      return std::string("estimator.process_noise.") + AugmentedStateName(i) + " = " +
+             FormatDouble(e.process_noise(i)) + ": must be in [0, 1e6]";
+    }
+    if (!(e.initial_std(i) >= 0 && e.initial_std(i) <= 1e6)) {
+      return std::string("estimator.initial_std.") + AugmentedStateName(i) + " = " +
+             FormatDouble(e.initial_std(i)) + ": must be in [0, 1e6]";
+    }
+  }
+  for (int i : e.measured) {
+    // > 0: the filter's update divides by P_ii + r^2.
+    if (!(e.measurement_noise(i) > 0 && e.measurement_noise(i) <= 1e6)) {
+      return std::string("estimator.measurement_noise.") + StateName(i) + " = " +
+             FormatDouble(e.measurement_noise(i)) + ": must be in (0, 1e6]";
+    }
+  }
+  return "";
+}
+
+int StateIndexOf(const std::string& name, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (name == AugmentedStateName(i)) return i;
+  }
+  return -1;
+}
+
+// {name: number, ...} over the first n augmented states into v; `required`
+// names must all be present.
+void ReadNamedNumbers(const std::string& path, const YAML::Node& node, const std::string& key,
+                      int n, const std::vector<int>& required, Eigen::Matrix<double, kNz, 1>* v) {
+  if (!node.IsMap()) {
+    throw InputError(YamlWhere(path, node) + ": " + key +
+                     ": expected a map of state name -> number, e.g. {alpha_v: 0.001}");
+  }
+  std::set<int> seen;
+  for (const auto& kv : node) {
+    const std::string name = kv.first.as<std::string>();
+    const int i = StateIndexOf(name, n);
+    if (i < 0) {
+      std::string allowed;
+      for (int j = 0; j < n; ++j) allowed += (j ? ", " : "") + std::string(AugmentedStateName(j));
+      throw InputError(YamlWhere(path, kv.first) + ": " + key + ": unknown channel '" + name +
+                       "' (allowed: " + allowed + ")");
+    }
+    if (!seen.insert(i).second) {
+      throw InputError(YamlWhere(path, kv.first) + ": " + key + ": duplicate key '" + name + "'");
+    }
+    (*v)(i) = YamlNumber(path, kv.second, key + "." + name);
+  }
+  std::string missing;
+  for (int i : required) {
+    if (!seen.count(i)) missing += (missing.empty() ? "" : ", ") + std::string(AugmentedStateName(i));
+  }
+  if (!missing.empty()) throw InputError(YamlWhere(path, node) + ": " + key + ": missing " + missing);
+}
+
+EstimatorConfig ReadEstimator(const std::string& path, const YAML::Node& node) {
+  EstimatorConfig e;
+  if (!node.IsMap()) throw InputError(YamlWhere(path, node) + ": estimator: expected a map");
+  YamlRejectUnknownKeys(path, node,
+                        {"type", "measured", "process_noise", "measurement_noise", "initial_std"},
+                        "estimator");
+  const YAML::Node type = node["type"];
+  const std::string text = type && type.IsScalar() ? type.Scalar() : "";
+  if (text == "none") return e;
+  if (text != "ekf") {
+    throw InputError(YamlWhere(path, type ? type : node) + ": estimator.type = '" + text +
+                     "': unknown (allowed: none, ekf)");
+  }
+  e.type = EstimatorType::kEkf;
+  std::string missing;
+  for (const char* k : {"measured", "process_noise", "measurement_noise"}) {
+    if (!node[k]) missing += (missing.empty() ? "" : ", ") + std::string(k);
+  }
+  if (!missing.empty()) throw InputError(YamlWhere(path, node) + ": estimator: missing keys: " + missing);
+  const YAML::Node measured = node["measured"];
+  if (!measured.IsSequence()) {
+    throw InputError(YamlWhere(path, measured) +
+                     ": estimator.measured: expected a list of state names, e.g. [alpha_v, alpha_h]");
+  }
+  for (const auto& m : measured) {
+    const std::string name = m.IsScalar() ? m.Scalar() : "";
+    const int i = StateIndexOf(name, kNx);
+    if (i < 0) {
+      throw InputError(YamlWhere(path, m) + ": estimator.measured: unknown channel '" + name +
+                       "' (allowed: alpha_v, alpha_h, dalpha_v, dalpha_h, omega_m, omega_t)");
+    }
+    e.measured.push_back(i);
+  }
+  std::vector<int> all_states;
+  for (int i = 0; i < kNx; ++i) all_states.push_back(i);
+  ReadNamedNumbers(path, node["process_noise"], "estimator.process_noise", kNz, all_states,
+                   &e.process_noise);
+  Eigen::Matrix<double, kNz, 1> r = Eigen::Matrix<double, kNz, 1>::Zero();
+  ReadNamedNumbers(path, node["measurement_noise"], "estimator.measurement_noise", kNx, e.measured,
+                   &r);
+  for (int i = 0; i < kNx; ++i) {
+    if (r(i) != 0 && std::find(e.measured.begin(), e.measured.end(), i) == e.measured.end()) {
+      throw InputError(YamlWhere(path, node["measurement_noise"]) + ": estimator.measurement_noise." +
+                       StateName(i) + ": not a measured channel");
+    }
+  }
+  e.measurement_noise = r.head<kNx>();
+  if (node["initial_std"]) {
+    ReadNamedNumbers(path, node["initial_std"], "estimator.initial_std", kNz, {}, &e.initial_std);
+  }
+  const std::string why = EstimatorInvalid(e);
+  if (!why.empty()) throw InputError(YamlWhere(path, node) + ": " + why);
+  return e;
+}
+
+std::string NamedNumbersText(const Eigen::Matrix<double, kNz, 1>& v, const std::vector<int>& idx) {
+  std::string out = "{";
+  for (size_t j = 0; j < idx.size(); ++j) {
+    out += (j ? ", " : "") + std::string(AugmentedStateName(idx[j])) + ": " + FormatDouble(v(idx[j]));
+  }
+  return out + "}";
+}
+
 // The domain checks shared by IsValid and the loader. Returns the key that
 // fails (empty when valid) and the reason in *why.
 std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
@@ -157,6 +291,13 @@ std::string FirstInvalid(const ControllerConfig& c, std::string* why) {
     *why = "rcond_min = " + FormatDouble(c.rcond_min) + ": must be in [0, 1)";
     return "rcond_min";
   }
+  if (c.estimator.enabled()) {
+    const std::string e = EstimatorInvalid(c.estimator);
+    if (!e.empty()) {
+      *why = e;
+      return "estimator";
+    }
+  }
   return "";
 }
 
@@ -168,6 +309,19 @@ const char* ReferenceModeName(ReferenceMode m) {
     case ReferenceMode::kTrajectory: return "trajectory";
   }
   return "unknown";
+}
+
+const char* EstimatorTypeName(EstimatorType t) {
+  switch (t) {
+    case EstimatorType::kNone: return "none";
+    case EstimatorType::kEkf: return "ekf";
+  }
+  return "unknown";
+}
+
+const char* AugmentedStateName(int i) {
+  TRMS_DEMAND(i >= 0 && i < kNz);
+  return i < kNx ? StateName(i) : DisturbanceName(i - kNx);
 }
 
 const char* ControllerTypeName(ControllerType t) {
@@ -217,6 +371,7 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
   allowed.push_back("c_hat_filter");
   allowed.push_back("reference_mode");
   allowed.push_back("reference_filter");
+  allowed.push_back("estimator");
   YamlRejectUnknownKeys(path, root, allowed, "controller");
   std::set<std::string> seen;
   for (const auto& kv : root) {
@@ -274,6 +429,8 @@ ControllerConfig LoadControllerConfig(const std::string& path) {
     c.reference_filter = YamlNumber(path, root["reference_filter"], "reference_filter");
   }
 
+  if (const YAML::Node est = root["estimator"]) c.estimator = ReadEstimator(path, est);
+
   std::string why;
   const std::string bad = FirstInvalid(c, &why);
   if (!bad.empty()) throw InputError(YamlWhere(path, root[bad]) + ": " + why);
@@ -316,6 +473,22 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
   if (c.reference_filter > 0) {
     out << "reference_filter: " << FormatDouble(c.reference_filter)
         << "   # [s] prefilter time constant of the reference's jumps (trajectory mode)\n";
+  }
+  if (c.estimator.enabled()) {
+    const EstimatorConfig& e = c.estimator;
+    std::vector<int> all, measured = e.measured;
+    for (int i = 0; i < kNz; ++i) all.push_back(i);
+    Eigen::Matrix<double, kNz, 1> r = Eigen::Matrix<double, kNz, 1>::Zero();
+    r.head<kNx>() = e.measurement_noise;
+    out << "estimator:   # state estimator (control/include/trms/estimator.h)\n";
+    out << "  type: " << EstimatorTypeName(e.type) << "\n";
+    out << "  measured: [";
+    for (size_t j = 0; j < measured.size(); ++j) out << (j ? ", " : "") << StateName(measured[j]);
+    out << "]\n";
+    out << "  process_noise: " << NamedNumbersText(e.process_noise, all)
+        << "   # std dev per sqrt(s)\n";
+    out << "  measurement_noise: " << NamedNumbersText(r, measured) << "   # std dev\n";
+    out << "  initial_std: " << NamedNumbersText(e.initial_std, all) << "\n";
   }
   WriteFileAtomically(path, out.str());
 }

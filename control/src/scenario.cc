@@ -209,12 +209,101 @@ Parameters Scenario::PlantFrom(const Parameters& base) const {
   return p;
 }
 
+namespace {
+
+int ChannelIndex(const std::string& path, const YAML::Node& node, const std::string& key) {
+  const std::string name = node.IsScalar() ? node.Scalar() : "";
+  for (int i = 0; i < kNx; ++i) {
+    if (name == StateName(i)) return i;
+  }
+  throw InputError(YamlWhere(path, node) + ": " + key + ": unknown channel '" + name +
+                   "' (allowed: alpha_v, alpha_h, dalpha_v, dalpha_h, omega_m, omega_t)");
+}
+
+// {channel: number >= 0} over the measured channels into v.
+void ReadChannelNumbers(const std::string& path, const YAML::Node& node, const std::string& key,
+                        const std::vector<int>& channels, StateVector* v) {
+  if (!node.IsMap()) throw InputError(YamlWhere(path, node) + ": " + key + ": expected a map");
+  RejectDuplicateKeys(path, node, key);
+  for (const auto& kv : node) {
+    const int i = ChannelIndex(path, kv.first, key);
+    if (std::find(channels.begin(), channels.end(), i) == channels.end()) {
+      throw InputError(YamlWhere(path, kv.first) + ": " + key + "." + StateName(i) +
+                       ": not one of measurement.channels");
+    }
+    const std::string k = key + "." + StateName(i);
+    const double x = YamlNumber(path, kv.second, k);
+    if (!(x >= 0)) throw InputError(YamlWhere(path, kv.second) + ": " + k + " = " + FormatDouble(x) + ": must be >= 0");
+    (*v)(i) = x;
+  }
+}
+
+MeasurementModel ParseMeasurement(const std::string& path, const YAML::Node& m) {
+  MeasurementModel out;
+  out.enabled = true;
+  out.where = YamlWhere(path, m);
+  CheckMap(path, m, {"channels", "noise", "quantization"}, {"channels"}, "measurement");
+  const YAML::Node ch = m["channels"];
+  if (!ch.IsSequence() || ch.size() == 0 || ch.size() > static_cast<size_t>(kNx)) {
+    throw InputError(YamlWhere(path, ch) +
+                     ": measurement.channels: expected a list of 1 to 6 state names");
+  }
+  for (const auto& c : ch) {
+    const int i = ChannelIndex(path, c, "measurement.channels");
+    if (std::find(out.channels.begin(), out.channels.end(), i) != out.channels.end()) {
+      throw InputError(YamlWhere(path, c) + ": measurement.channels: " + StateName(i) +
+                       " listed twice");
+    }
+    out.channels.push_back(i);
+  }
+  if (const YAML::Node noise = m["noise"]) {
+    CheckMap(path, noise, {"sigma", "seed"}, {"sigma"}, "measurement.noise");
+    ReadChannelNumbers(path, noise["sigma"], "measurement.noise.sigma", out.channels, &out.sigma);
+    if (noise["seed"]) {
+      const double seed = YamlNumber(path, noise["seed"], "measurement.noise.seed");
+      if (!(seed >= 0 && seed == std::floor(seed) && seed < 9.007199254740992e15)) {
+        throw InputError(YamlWhere(path, noise["seed"]) + ": measurement.noise.seed = " +
+                         FormatDouble(seed) + ": must be a non-negative integer");
+      }
+      out.seed = static_cast<uint64_t>(seed);
+    }
+  }
+  if (const YAML::Node q = m["quantization"]) {
+    CheckMap(path, q, {"counts_per_rev", "step"}, {}, "measurement.quantization");
+    if (const YAML::Node cpr = q["counts_per_rev"]) {
+      const double n = YamlNumber(path, cpr, "measurement.quantization.counts_per_rev");
+      if (!(n >= 1 && n == std::floor(n) && n <= 1e9)) {
+        throw InputError(YamlWhere(path, cpr) + ": measurement.quantization.counts_per_rev = " +
+                         FormatDouble(n) + ": must be an integer in [1, 1e9]");
+      }
+      bool any_angle = false;
+      for (int i : out.channels) {
+        if (i == kAlphaV || i == kAlphaH) {
+          out.step(i) = 2.0 * 3.141592653589793 / n;
+          any_angle = true;
+        }
+      }
+      if (!any_angle) {
+        throw InputError(YamlWhere(path, cpr) +
+                         ": measurement.quantization.counts_per_rev: no angle (alpha_v, alpha_h) "
+                         "among measurement.channels");
+      }
+    }
+    if (const YAML::Node st = q["step"]) {
+      ReadChannelNumbers(path, st, "measurement.quantization.step", out.channels, &out.step);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 Scenario LoadScenario(const std::string& path) {
   const YAML::Node root = LoadYamlFile(path);
   if (!root.IsMap()) throw InputError(path + ": expected a map (name, duration, x0, ...)");
   CheckMap(path, root,
            {"name", "duration", "x0", "reference", "disturbance", "transient", "noise", "plant",
-            "plant_scale", "thresholds"},
+            "plant_scale", "thresholds", "measurement"},
            {"name", "duration", "x0", "reference", "disturbance", "transient"}, "scenario");
   Scenario s;
   s.source = path;
@@ -294,6 +383,14 @@ Scenario LoadScenario(const std::string& path) {
       s.noise.seed = static_cast<uint64_t>(seed);
     }
     s.noise.enabled = s.noise.sigma.maxCoeff() > 0;
+  }
+
+  if (const YAML::Node m = root["measurement"]) {
+    if (s.noise.enabled || root["noise"]) {
+      throw InputError(YamlWhere(path, m) +
+                       ": measurement: give the noise as measurement.noise, not also `noise`");
+    }
+    s.measurement = ParseMeasurement(path, m);
   }
 
   if (const YAML::Node plant = root["plant"]) {

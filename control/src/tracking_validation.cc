@@ -154,6 +154,13 @@ RunSummary SummarizeRun(const Scenario& scenario, const ControllerConfig& config
     }
     s.step_times = SummarizeStepTimes(r.step_time_s);
   }
+  if (!r.x_hat.empty()) {
+    const StateVector e = EstimationRmse(r, scenario.transient);
+    if (e.allFinite()) {
+      s.has_estimate = true;
+      s.estimation_rmse = e;
+    }
+  }
   s.passed = r.ok();
   if (!r.ok()) s.threshold_failures.push_back("run failed: " + r.message);
   for (const Threshold& th : scenario.thresholds) {
@@ -207,9 +214,12 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                           config.reference_mode != ReferenceMode::kPaper;
   ControllerConfig paper = config;
   paper.reference_mode = ReferenceMode::kPaper;
+  // The full-state controller beside one with an estimator.
+  ControllerConfig full_state = config;
+  full_state.estimator = EstimatorConfig();
 
   // The jobs: (scenario, plant index or -1 for nominal, controller 0 tested /
-  // 1 baseline / 2 paper).
+  // 1 baseline / 2 paper / 3 full state).
   struct Job {
     size_t scenario;
     int plant;  // -1: nominal
@@ -220,6 +230,7 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   for (size_t s = 0; s < scenarios.size(); ++s) {
     for (int c = 0; c < nc; ++c) jobs.push_back({s, -1, c});
     if (with_paper) jobs.push_back({s, -1, 2});
+    if (config.estimator.enabled() && scenarios[s].measurement.enabled) jobs.push_back({s, -1, 3});
     for (int i = 0; i < options.monte_carlo; ++i) {
       for (int c = 0; c < nc; ++c) jobs.push_back({s, i, c});
     }
@@ -250,11 +261,14 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                       : sc.PlantFrom(DrawPlant(*options.distribution, options.seed,
                                                static_cast<uint64_t>(job.plant))
                                          .params);
-    const ControllerConfig& cfg =
-        job.controller == 0 ? config : job.controller == 1 ? baseline : paper;
+    const ControllerConfig& cfg = job.controller == 0   ? config
+                                  : job.controller == 1 ? baseline
+                                  : job.controller == 2 ? paper
+                                                        : full_state;
     std::unique_ptr<Controller> ctrl = MakeController(cfg, model);
     ClosedLoopResult r = RunClosedLoop(sc, plant, *ctrl, options.closed_loop);
     if (job.controller == 2) r.controller = kPaperControllerName;
+    if (job.controller == 3) r.controller = kFullStateControllerName;
     results[j].summary = SummarizeRun(sc, cfg, r);
     const bool keep = job.plant < 0 || options.keep_monte_carlo_traces;
     if (keep) {
@@ -281,8 +295,10 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   for (size_t j = 0; j < jobs.size(); ++j) {
     const Job& job = jobs[j];
     ScenarioValidation& sv = report.scenarios[job.scenario];
-    ControllerValidation& cv =
-        job.controller == 0 ? sv.tested : job.controller == 1 ? sv.baseline : sv.paper;
+    ControllerValidation& cv = job.controller == 0   ? sv.tested
+                               : job.controller == 1 ? sv.baseline
+                               : job.controller == 2 ? sv.paper
+                                                     : sv.full_state;
     if (job.plant < 0) {
       cv.traces = std::move(results[j].traces);
       cv.run = results[j].summary;

@@ -30,6 +30,31 @@ TuningBounds::TuningBounds() {
   for (int i = 0; i < kNu; ++i) log10_r_lower[i] = log10_r_upper[i] = kNaN;
   log10_r_min_lower = log10_r_min_upper = log10_r_max_lower = log10_r_max_upper = kNaN;
   c_hat_filter_lower = c_hat_filter_upper = reference_filter_lower = reference_filter_upper = kNaN;
+  for (int i = 0; i < kNz; ++i) log10_process_noise_lower[i] = log10_process_noise_upper[i] = kNaN;
+  for (int i = 0; i < kNx; ++i) {
+    log10_measurement_noise_lower[i] = log10_measurement_noise_upper[i] = kNaN;
+  }
+}
+
+namespace {
+// The estimator entries in the decision vector: process-noise indices (> 0 at
+// the start), then the measured channels.
+std::vector<int> TunedProcessNoise(const ControllerConfig& c) {
+  std::vector<int> out;
+  if (!c.estimator.enabled()) return out;
+  for (int i = 0; i < kNz; ++i) {
+    if (c.estimator.process_noise(i) > 0) out.push_back(i);
+  }
+  return out;
+}
+std::vector<int> TunedMeasurementNoise(const ControllerConfig& c) {
+  return c.estimator.enabled() ? c.estimator.measured : std::vector<int>();
+}
+}  // namespace
+
+int NumTuned(const ControllerConfig& start) {
+  return kNumTuned + static_cast<int>(TunedProcessNoise(start).size() +
+                                      TunedMeasurementNoise(start).size());
 }
 
 void TuningBounds::Resolve(const ControllerConfig& start) {
@@ -54,6 +79,16 @@ void TuningBounds::Resolve(const ControllerConfig& start) {
   fill(&c_hat_filter_upper, std::max(0.5, 2 * start.c_hat_filter));
   fill(&reference_filter_lower, 0.0);
   fill(&reference_filter_upper, std::max(0.5, 2 * start.reference_filter));
+  for (int i : TunedProcessNoise(start)) {
+    const double q = std::log10(start.estimator.process_noise(i));
+    fill(&log10_process_noise_lower[i], q - 2);
+    fill(&log10_process_noise_upper[i], q + 2);
+  }
+  for (int i : TunedMeasurementNoise(start)) {
+    const double r = std::log10(start.estimator.measurement_noise(i));
+    fill(&log10_measurement_noise_lower[i], r - 1);
+    fill(&log10_measurement_noise_upper[i], r + 1);
+  }
 }
 
 bool TuningBounds::IsValid(std::string* why) const {
@@ -115,6 +150,27 @@ bool TuningBounds::IsValid(std::string* why) const {
     return fail("tuning bounds: reference_filter: need 0 <= lower < upper <= 1000 s, got " +
                 range(reference_filter_lower, reference_filter_upper));
   }
+  // The estimator's: NaN when not resolved for an estimator (not searched).
+  auto noise = [&](const std::string& key, int i, double lo, double hi) {
+    if (std::isnan(lo) && std::isnan(hi)) return true;
+    if (!(lo >= -300 && lo < hi && hi <= 6)) {
+      return fail("tuning bounds: " + key + "." + AugmentedStateName(i) +
+                  ": need 1e-300 <= lower < upper <= 1e6, got " +
+                  range(std::pow(10, lo), std::pow(10, hi)));
+    }
+    return true;
+  };
+  for (int i = 0; i < kNz; ++i) {
+    if (!noise("process_noise", i, log10_process_noise_lower[i], log10_process_noise_upper[i])) {
+      return false;
+    }
+  }
+  for (int i = 0; i < kNx; ++i) {
+    if (!noise("measurement_noise", i, log10_measurement_noise_lower[i],
+               log10_measurement_noise_upper[i])) {
+      return false;
+    }
+  }
   return true;
 }
 
@@ -125,7 +181,8 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
   if (!t.IsMap()) throw InputError(YamlWhere(path, t) + ": tuning: expected a map of bounds");
   YamlRejectUnknownKeys(path, t,
                         {"Q_lower", "Q_upper", "R_lower", "R_upper", "mu", "gamma", "R_min",
-                         "R_max", "c_hat_filter", "reference_filter"},
+                         "R_max", "c_hat_filter", "reference_filter", "process_noise",
+                         "measurement_noise"},
                         "tuning");
   auto list = [&](const char* key, size_t n) {
     std::vector<double> v = YamlNumbers(path, t[key], std::string("tuning.") + key);
@@ -184,6 +241,34 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
   };
   pair("c_hat_filter", &b->c_hat_filter_lower, &b->c_hat_filter_upper);
   pair("reference_filter", &b->reference_filter_lower, &b->reference_filter_upper);
+  // {name: [low, high]} of the estimator's noise std devs (log10, > 0).
+  auto named = [&](const char* key, int n, double* lo, double* hi) {
+    const YAML::Node m = t[key];
+    if (!m) return;
+    if (!m.IsMap()) {
+      throw InputError(YamlWhere(path, m) + ": tuning." + key +
+                       ": expected a map of channel -> [low, high]");
+    }
+    for (const auto& kv : m) {
+      const std::string name = kv.first.as<std::string>();
+      int i = -1;
+      for (int j = 0; j < n; ++j) {
+        if (name == AugmentedStateName(j)) i = j;
+      }
+      const std::string k = std::string("tuning.") + key + "." + name;
+      if (i < 0) throw InputError(YamlWhere(path, kv.first) + ": " + k + ": unknown channel");
+      const std::vector<double> v = YamlNumbers(path, kv.second, k);
+      if (v.size() != 2 || !(v[0] > 0 && v[1] > 0)) {
+        throw InputError(YamlWhere(path, kv.second) + ": " + k +
+                         ": expected [low, high], both > 0 (searched in log scale)");
+      }
+      lo[i] = std::log10(v[0]);
+      hi[i] = std::log10(v[1]);
+    }
+  };
+  named("process_noise", kNz, b->log10_process_noise_lower, b->log10_process_noise_upper);
+  named("measurement_noise", kNx, b->log10_measurement_noise_lower,
+        b->log10_measurement_noise_upper);
 }
 
 bool TuningOptions::IsValid(std::string* why) const {
@@ -213,7 +298,7 @@ bool TuningOptions::IsValid(std::string* why) const {
 
 ControllerConfig ConfigFromDecision(const ControllerConfig& start, const TuningBounds& b,
                                     const Eigen::VectorXd& z) {
-  TRMS_DEMAND(z.size() == kNumTuned);
+  TRMS_DEMAND(z.size() == NumTuned(start));
   ControllerConfig c = start;
   Eigen::Matrix<double, kNx, 1> sq;
   for (int i = 0; i < kNx; ++i) {
@@ -235,11 +320,20 @@ ControllerConfig ConfigFromDecision(const ControllerConfig& start, const TuningB
   c.c_hat_filter = std::max(0.0, Lerp(b.c_hat_filter_lower, b.c_hat_filter_upper, z(12)));
   c.reference_filter =
       std::max(0.0, Lerp(b.reference_filter_lower, b.reference_filter_upper, z(13)));
+  int k = kNumTuned;
+  for (int i : TunedProcessNoise(start)) {
+    c.estimator.process_noise(i) = std::pow(
+        10.0, Lerp(b.log10_process_noise_lower[i], b.log10_process_noise_upper[i], z(k++)));
+  }
+  for (int i : TunedMeasurementNoise(start)) {
+    c.estimator.measurement_noise(i) = std::pow(
+        10.0, Lerp(b.log10_measurement_noise_lower[i], b.log10_measurement_noise_upper[i], z(k++)));
+  }
   return c;
 }
 
 Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds& b) {
-  Eigen::VectorXd z(kNumTuned);
+  Eigen::VectorXd z(NumTuned(c));
   for (int i = 0; i < kNx; ++i) {
     z(i) = Unlerp(b.log10_q_lower[i], b.log10_q_upper[i], std::log10(c.Q(i, i)));
   }
@@ -252,6 +346,15 @@ Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds
   z(11) = Unlerp(b.log10_r_max_lower, b.log10_r_max_upper, std::log10(c.R_max));
   z(12) = Unlerp(b.c_hat_filter_lower, b.c_hat_filter_upper, c.c_hat_filter);
   z(13) = Unlerp(b.reference_filter_lower, b.reference_filter_upper, c.reference_filter);
+  int k = kNumTuned;
+  for (int i : TunedProcessNoise(c)) {
+    z(k++) = Unlerp(b.log10_process_noise_lower[i], b.log10_process_noise_upper[i],
+                    std::log10(c.estimator.process_noise(i)));
+  }
+  for (int i : TunedMeasurementNoise(c)) {
+    z(k++) = Unlerp(b.log10_measurement_noise_lower[i], b.log10_measurement_noise_upper[i],
+                    std::log10(c.estimator.measurement_noise(i)));
+  }
   return z.cwiseMax(0.0).cwiseMin(1.0);
 }
 
@@ -409,8 +512,8 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   CmaesOptions co;
   co.lambda = options.population > 0 ? options.population : kDefaultTuningPopulation;
   co.sigma0 = options.sigma0;
-  co.lower.assign(kNumTuned, 0.0);
-  co.upper.assign(kNumTuned, 1.0);
+  co.lower.assign(static_cast<size_t>(NumTuned(start_in)), 0.0);
+  co.upper.assign(static_cast<size_t>(NumTuned(start_in)), 1.0);
   co.seed = options.seed;
   co.max_evaluations = options.budget;
   co.stagnation_generations = options.stagnation_generations;

@@ -77,9 +77,11 @@ py::dict CountsToDict(const EventCounts& c) {
 
 // trms.Controller: the controller of a controller file for a model, stepped
 // by the caller. It keeps w(t - delta) itself (w(0) at the first sample after
-// reset), as the closed loop does. There is no state estimator yet: y is the
-// full measured state, and x_hat (info) is the state the last step used (the
-// model's hover, or reset's x0, before the first step).
+// reset), as the closed loop does. Without an estimator y is the full
+// measured state and x_hat (info) the state the last step used; with one
+// (controller key `estimator`) y holds the estimator's measured channels in
+// their order and x_hat is the EKF's estimate (reset's x0, else the model's
+// hover, before the first step).
 class PyController {
  public:
   PyController(py::handle model, py::handle controller) {
@@ -98,10 +100,20 @@ class PyController {
 
   void Reset(py::handle x0) {
     const StateVector x = x0.is_none() ? hover_ : StateOf(x0, "x0");
-    controller_->Reset();
+    controller_->ResetWithEstimate(x);
     x_hat_ = x;
     first_ = true;
     w_prev_.setZero();
+  }
+
+  // The expected shape of y, e.g. "(2,) (alpha_v, alpha_h)".
+  std::string ExpectedY() const {
+    const bool est = controller_->has_estimator();
+    const std::vector<int>& m = config_.estimator.measured;
+    const size_t n = est ? m.size() : static_cast<size_t>(kNx);
+    std::string names;
+    for (size_t j = 0; j < n; ++j) names += (j ? ", " : "") + std::string(StateName(est ? m[j] : static_cast<int>(j)));
+    return "shape (" + std::to_string(n) + ",) (" + names + ")";
   }
 
   // w_dot, w_ddot: the reference's derivatives [rad/s, rad/s^2] for the
@@ -111,23 +123,40 @@ class PyController {
   py::array_t<double> Step(double t, py::handle y_in, py::handle w_in, py::handle w_dot_in,
                            py::handle w_ddot_in) {
     if (!std::isfinite(t)) ThrowValueError("t: not a finite number");
+    const bool est = controller_->has_estimator();
+    const long n = est ? static_cast<long>(config_.estimator.measured.size()) : kNx;
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(y_in);
     if (!a) PyErr_Clear();
-    if (a && !(a.ndim() == 1 && a.shape(0) == kNx)) {
-      ThrowValueError("y: expected the full state, shape (6,) (alpha_v, alpha_h, dalpha_v, "
-                      "dalpha_h, omega_m, omega_t; there is no state estimator yet), got " +
-                      std::to_string(a.size()) + " values");
+    if (!a || !(a.ndim() == 1 && a.shape(0) == n)) {
+      std::string got = a ? "shape (" : "a " + std::string(py::str(py::type::of(y_in).attr("__name__")));
+      if (a) {
+        for (py::ssize_t d = 0; d < a.ndim(); ++d) got += (d ? ", " : "") + std::to_string(a.shape(d));
+        got += a.ndim() == 1 ? ",)" : ")";
+      }
+      ThrowValueError(std::string("y: expected ") +
+                      (est ? "the estimator's measured channels, " : "the full state, ") +
+                      ExpectedY() + ", got " + got);
     }
-    const StateVector y = StateOf(y_in, "y");
+    const std::vector<double> yv = FiniteVector(y_in, "y", n);
     const OutputVector w = PairOf(w_in, "w");
     ReferenceSample ref;
     ref.w = w;
     if (!w_dot_in.is_none()) ref.w_dot = PairOf(w_dot_in, "w_dot");
     if (!w_ddot_in.is_none()) ref.w_ddot = PairOf(w_ddot_in, "w_ddot");
-    const InputVector u = controller_->Step(t, y, w, first_ ? w : w_prev_, ref);
+    InputVector u;
+    if (est) {
+      MeasurementVector y(n);
+      for (long j = 0; j < n; ++j) y(j) = yv[static_cast<size_t>(j)];
+      u = controller_->StepMeasured(t, y, w, first_ ? w : w_prev_, ref);
+      // The estimate the step used (before the prediction to the next sample).
+      x_hat_ = controller_->estimator().x_hat_updated();
+    } else {
+      const StateVector y = Eigen::Map<const StateVector>(yv.data());
+      u = controller_->Step(t, y, w, first_ ? w : w_prev_, ref);
+      x_hat_ = y;
+    }
     w_prev_ = w;
     first_ = false;
-    x_hat_ = y;
     return ToArray(u.data(), kNu);
   }
 
@@ -146,6 +175,15 @@ class PyController {
     d["events"] = EventNames(s.events);
     d["elapsed_s"] = s.elapsed_s;
     d["x_hat"] = ToArray(x_hat_.data(), kNx);
+    if (controller_->has_estimator()) {
+      const StateVector next = controller_->estimator().x_hat();
+      d["x_hat_next"] = ToArray(next.data(), kNx);  // predicted for the next sample
+      const DisturbanceVector dh = controller_->estimator().d_hat();
+      d["d_hat"] = ToArray(dh.data(), kNd);
+      py::list m;
+      for (int i : config_.estimator.measured) m.append(StateName(i));
+      d["measured"] = m;
+    }
     if (const auto* rh = dynamic_cast<const RhLqr*>(controller_.get())) {
       d["R_scale_next"] = rh->R_scale();
     }
@@ -286,7 +324,8 @@ void BindControl(py::module_& m) {
            "model's hover equilibrium")
       .def("step", &PyController::Step, py::arg("t"), py::arg("y"), py::arg("w"),
            py::arg("w_dot") = py::none(), py::arg("w_ddot") = py::none(),
-           "One sample at time t: y the measured full state (6), w the reference "
+           "One sample at time t: y the measured full state (6), or with an estimator "
+           "(controller key estimator) its measured channels in their order, w the reference "
            "(alpha_v, alpha_h) [rad], w_dot and w_ddot its derivatives [rad/s, rad/s^2] "
            "(None: 0; only the trajectory-aware target, reference_mode 'trajectory', reads "
            "them). Returns u = (u_m, u_t) in the model's input units, applied until the next "

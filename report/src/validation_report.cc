@@ -58,6 +58,9 @@ nlohmann::json RunJson(const RunSummary& r) {
   j["step_time_s"]["p99"] = Num(r.step_times.p99);
   j["step_time_s"]["max"] = Num(r.step_times.max);
   j["wall_time_s"] = Num(r.wall_time_s);
+  if (r.has_estimate) {
+    for (int i = 0; i < kNx; ++i) j["estimation_rmse"][StateName(i)] = Num(r.estimation_rmse(i));
+  }
   return j;
 }
 
@@ -101,7 +104,7 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
     s["duration"] = sv.scenario.duration;
     s["transient"] = sv.scenario.transient;
     s["passed"] = sv.passed;
-    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.full_state, &sv.paper, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
       nlohmann::json c = RunJson(cv->run);
       if (cv->monte_carlo) c["monte_carlo"] = MonteCarloJson(*cv->monte_carlo);
@@ -165,7 +168,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
         "| rescales | saturations | singular F | CARE fallbacks | step median / p99 [µs] | verdict |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& sv : report.scenarios) {
-    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.full_state, &sv.paper, &sv.baseline}) {
       const RunSummary& r = cv->run;
       if (r.controller.empty()) continue;
       auto m = [&](const char* metric, const char* ch) { return Fmt(*MetricValue(r, metric, ch)); };
@@ -193,7 +196,7 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
     md << "Scenario `" << sv.scenario.source << "`, plant: " << sv.plant_source << ", "
        << Fmt(sv.scenario.duration) << " s, transient " << Fmt(sv.scenario.transient) << " s.\n\n";
     std::vector<std::pair<std::string, const ClosedLoopResult*>> traces;
-    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.full_state, &sv.paper, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
       const std::string path = file("traces_" + name + "_" + cv->run.controller + ".csv");
       WriteTraces(path, cv->traces);

@@ -3,6 +3,7 @@
 // the hover-LQR baseline measured in the same run for comparison.
 //
 //   build/bin/trms_bench --benchmark_filter='BM_ControllerStep|BM_ClosedLoop'
+//   (BM_ControllerStepEkf: the step with the EKF on the encoder angles)
 //       --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <algorithm>
 #include <chrono>
@@ -48,8 +49,15 @@ double Percentile(std::vector<double> v, double q) {
 // The shipped controller runs reference_mode: trajectory (its reference
 // derivatives are evaluated untimed, as the closed loop does before Step);
 // BM_ControllerStepPaper times the paper's static target on the same loop.
-void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = false) {
-  ControllerConfig cfg = DefaultConfig();
+// BM_ControllerStepEkf: data/controllers/encoders.yaml (the same controller
+// with its EKF) fed the encoder angles of the loop quantised to 2 pi/2048, as
+// data/scenarios/encoders.yaml; the timed call is StepMeasured (EKF update,
+// Step on x^, EKF prediction).
+void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = false,
+                   bool ekf = false) {
+  ControllerConfig cfg =
+      ekf ? LoadControllerConfig(std::string(TRMS_SOURCE_DIR) + "/data/controllers/encoders.yaml")
+          : DefaultConfig();
   cfg.type = type;
   if (paper) cfg.reference_mode = ReferenceMode::kPaper;
   const Parameters p = NominalParameters();
@@ -65,8 +73,15 @@ void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = fa
     const double t = static_cast<double>(k) * delta;
     const OutputVector w = s.Reference(t);
     const ReferenceSample ref = s.ReferenceTrajectory(t, cfg.reference_filter);
+    MeasurementVector y;
+    if (ekf) {
+      const double q = 2 * M_PI / 2048;
+      y = ctrl->estimator().Select(sim.state());
+      for (int j = 0; j < y.size(); ++j) y(j) = q * std::round(y(j) / q);
+    }
     const auto start = std::chrono::steady_clock::now();
-    const InputVector u = ctrl->Step(t, sim.state(), w, w_prev, ref);
+    const InputVector u = ekf ? ctrl->StepMeasured(t, y, w, w_prev, ref)
+                              : ctrl->Step(t, sim.state(), w, w_prev, ref);
     const auto stop = std::chrono::steady_clock::now();
     if (!sim.Advance(static_cast<double>(k + 1) * delta, u, disturbance).ok()) {
       state.SkipWithError("the plant failed");
@@ -76,7 +91,7 @@ void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = fa
     return std::chrono::duration<double>(stop - start).count();
   };
   auto restart = [&]() {
-    ctrl->Reset();
+    ctrl->ResetWithEstimate(s.InitialState(p));
     sim.Reset(0.0, s.InitialState(p));
     w_prev = s.Reference(0.0);
     k = 0;
@@ -108,6 +123,12 @@ void StepBenchmark(benchmark::State& state, ControllerType type, bool paper = fa
 
 void BM_ControllerStep(benchmark::State& state) { StepBenchmark(state, ControllerType::kRhLqr); }
 BENCHMARK(BM_ControllerStep)->UseManualTime();
+
+// The same controller with its EKF on the quantised encoder angles.
+void BM_ControllerStepEkf(benchmark::State& state) {
+  StepBenchmark(state, ControllerType::kRhLqr, false, true);
+}
+BENCHMARK(BM_ControllerStepEkf)->UseManualTime();
 
 // The same loop with docs/model.md's step 4 (reference_mode: paper).
 void BM_ControllerStepPaper(benchmark::State& state) {

@@ -8,7 +8,14 @@
 // rounding): the plant state x(t_k) is checked against the divergence bounds,
 // the controller gets x_m = x(t_k) + noise, w(t_k) and w(t_{k-1}) (w(0) at
 // k = 0), its u is recorded in row k and applied on [t_k, t_{k+1}). The row
-// at t_N is recorded (its u is not applied). Every recorded value is finite:
+// at t_N is recorded (its u is not applied).
+//
+// A controller with a state estimator (Controller::has_estimator) gets
+// instead the measurement y(t_k) of its measured channels: the scenario's
+// `measurement` model (noise, then quantisation; its channels must be the
+// estimator's `measured`, in order, else InputError), or without one the exact
+// channels; its estimate starts from the scenario's x0 for the plant (the
+// rig's known start). Every recorded value is finite:
 // a failure ends the traces at the last good sample and sets the status.
 #pragma once
 
@@ -62,7 +69,9 @@ struct ClosedLoopResult {
   std::vector<OutputVector> w;           // reference w(t_k) [rad]
   std::vector<OutputVector> y;           // plant output C x(t_k) [rad]
   std::vector<StateVector> x;            // plant state x(t_k)
-  std::vector<StateVector> x_measured;   // what the controller saw
+  std::vector<StateVector> x_measured;   // what the controller saw (with an estimator: the
+                                         // measured channels at their indices, 0 elsewhere)
+  std::vector<StateVector> x_hat;        // with an estimator: its x^ used for u(t_k); else empty
   std::vector<InputVector> u;            // applied on [t_k, t_k+1) [N m]
   std::vector<DisturbanceVector> d;      // d(t_k) [N m]
   std::vector<Eigen::Vector2d> R;        // diagonal of the R used for u
@@ -80,6 +89,10 @@ struct ClosedLoopResult {
 ClosedLoopResult RunClosedLoop(const Scenario& scenario, const Parameters& plant,
                                Controller& controller,
                                const ClosedLoopOptions& options = ClosedLoopOptions());
+
+// The estimator's RMSE of x^ vs the plant's state per state over the samples
+// with t >= t_from (NaN entries when the run has no estimate there).
+StateVector EstimationRmse(const ClosedLoopResult& result, double t_from);
 
 // Writes the traces as CSV, atomically, with the header
 //   t,w_alpha_v,w_alpha_h,alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t,

@@ -10,11 +10,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <Eigen/Core>
 
 #include "trms/controller_config.h"
+#include "trms/estimator.h"
 #include "trms/model.h"
 #include "trms/parameters.h"
 #include "trms/reference.h"
@@ -88,6 +90,22 @@ class Controller {
     return Step(t, x, w_now, w_prev, ref);
   }
 
+  // With a state estimator (config().estimator, attached by MakeController):
+  // one sample from the measurement y of the measured channels (in
+  // config().estimator.measured's order): the EKF corrects its prediction
+  // with y, Step above runs on the estimate x^, and the EKF predicts x^ over
+  // the sample with the returned u held. last_step().elapsed_s includes the
+  // EKF's time. TRMS_DEMANDs has_estimator() and y's size.
+  InputVector StepMeasured(double t, const MeasurementVector& y, const OutputVector& w_now,
+                           const OutputVector& w_prev, const ReferenceSample& ref);
+  bool has_estimator() const { return estimator_.has_value(); }
+  const Ekf& estimator() const { return *estimator_; }
+  // Reset() and the estimator's estimate to x0 (d^ = 0).
+  void ResetWithEstimate(const StateVector& x0);
+  // Attaches config().estimator for the model (MakeController does); no-op
+  // when its type is none.
+  void AttachEstimator(const Parameters& model);
+
   const StepInfo& last_step() const { return last_; }
   const EventCounts& counts() const { return counts_; }
   const ControllerConfig& config() const { return config_; }
@@ -100,11 +118,13 @@ class Controller {
   ControllerConfig config_;
   StepInfo last_;
   EventCounts counts_;
+  std::optional<Ekf> estimator_;
 };
 
 // The controller of config.type for the model with parameters `model`.
 // Throws InputError when the config is invalid or the model has no hover
-// equilibrium (both controllers need it: see rh_lqr.h, lqr_hover.h).
+// equilibrium (both controllers need it: see rh_lqr.h, lqr_hover.h). With
+// config.estimator (type ekf) the controller has its EKF attached.
 std::unique_ptr<Controller> MakeController(const ControllerConfig& config, const Parameters& model);
 
 }  // namespace trms

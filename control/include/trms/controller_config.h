@@ -27,7 +27,22 @@
 //                                # trajectory mode uses; 0: jumps unfiltered (zero derivatives)
 //   tuning:                      # optional: search bounds of `trms tune` (tuning.h,
 //     Q_lower: [..6], Q_upper: [..6], R_lower: [..2], R_upper: [..2], mu: [lo, hi], gamma: [lo, hi],
-//     R_min: [lo, hi], R_max: [lo, hi], c_hat_filter: [lo, hi], reference_filter: [lo, hi]
+//     R_min: [lo, hi], R_max: [lo, hi], c_hat_filter: [lo, hi], reference_filter: [lo, hi],
+//     process_noise: {STATE: [lo, hi], ...}, measurement_noise: {CHANNEL: [lo, hi], ...}
+//                                # (the estimator's noise settings; only with an estimator)
+//   estimator:                   # optional: the state estimator (estimator.h); absent or
+//     type: ekf                  # `type: none`: the controller gets the full state (as before)
+//     measured: [alpha_v, alpha_h]   # the measured channels (state names), Step's y in this order
+//     process_noise: {alpha_v: 1e-4, alpha_h: 1e-4, dalpha_v: 0.05, dalpha_h: 0.05,
+//                     omega_m: 5, omega_t: 5, d_v: 0.01, d_h: 0.005}
+//                                # std dev of the process noise per sqrt(s) (Q_d = diag(q^2) delta)
+//                                # of every state (all 6 required) and of the disturbance torques
+//                                # d_v, d_h [N m/sqrt(s)] (optional, 0: d is not estimated)
+//     measurement_noise: {alpha_v: 8.9e-4, alpha_h: 8.9e-4}
+//                                # std dev of each measured channel (all required) [rad, rad/s];
+//                                # an encoder of N counts/rev quantises with 2 pi/N / sqrt(12)
+//     initial_std: {...}         # optional: std dev of the initial estimate per state (and d_v,
+//                                # d_h); default 0.01 rad, 0.1 rad/s, 10 rad/s, 0 N m
 //
 // R_min and R_max (docs/model.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s
@@ -62,6 +77,22 @@ enum class ReferenceMode {
 };
 const char* ReferenceModeName(ReferenceMode m);  // "paper", "trajectory"
 
+// The controller's state estimator (estimator.h). Indices 0..5 are the
+// states (StateIndex), 6 and 7 the disturbance torques d_v, d_h.
+enum class EstimatorType { kNone, kEkf };
+const char* EstimatorTypeName(EstimatorType t);  // "none", "ekf"
+constexpr int kNz = kNx + kNd;                  // the EKF's augmented state (x, d)
+const char* AugmentedStateName(int i);          // StateName(i), then d_v, d_h
+struct EstimatorConfig {
+  EstimatorType type = EstimatorType::kNone;
+  std::vector<int> measured;  // state indices, in Step's order (1..6 distinct)
+  Eigen::Matrix<double, kNz, 1> process_noise = Eigen::Matrix<double, kNz, 1>::Zero();
+  StateVector measurement_noise = StateVector::Zero();  // read at the measured indices
+  Eigen::Matrix<double, kNz, 1> initial_std =
+      (Eigen::Matrix<double, kNz, 1>() << 0.01, 0.01, 0.1, 0.1, 10, 10, 0, 0).finished();
+  bool enabled() const { return type != EstimatorType::kNone; }
+};
+
 struct ControllerConfig {
   ControllerType type = ControllerType::kRhLqr;
   double delta = 0.01;  // [s]
@@ -78,6 +109,7 @@ struct ControllerConfig {
   double c_hat_filter = 0.0;  // [s]; 0: docs/model.md's unfiltered c^
   ReferenceMode reference_mode = ReferenceMode::kPaper;
   double reference_filter = 0.0;  // [s] prefilter time constant of the reference's jumps
+  EstimatorConfig estimator;      // type none: full state feedback
 
   // Every domain condition of the file format above; `why` names the first
   // field that fails and its value.

@@ -14,6 +14,17 @@
 //                                       # controller sees: sigma a number (per channel
 //                                       # sigma * NoiseScale(i), as `trms simulate --noise`) or
 //                                       # 6 numbers (absolute sigma per state); seed optional (1)
+//   measurement:                        # optional: what a rig measures, for a controller with a
+//     channels: [alpha_v, alpha_h]      # state estimator (controller key `estimator`): these
+//                                       # channels (state names; the estimator's `measured`, in
+//                                       # its order), sampled at the controller's delta (0.01 s:
+//                                       # 100 Hz); a controller without one gets the full state
+//     noise: {sigma: {alpha_v: 0.0005}, seed: 1}   # optional: Gaussian noise, absolute std dev
+//                                       # per channel (absent channels 0), added before
+//     quantization: {counts_per_rev: 2048}         # optional: encoder angles rounded to
+//                                       # 2 pi / counts_per_rev rad; `step: {channel: size}`
+//                                       # rounds any channel to multiples of size (its unit)
+//                                       # (exclusive with `noise` on the state above)
 //   plant:      ../params/table1.yaml   # optional plant parameter file (relative to this file);
 //                                       # absent: the plant is the controller's model
 //   plant_scale: {kfv: 0.85, a1: 1.15}  # optional: factors (> 0) on named parameters of the
@@ -49,6 +60,16 @@ struct MeasurementNoise {
   uint64_t seed = 1;
 };
 
+// The scenario's `measurement`: y = Q(x_channels + noise), Q rounding to step.
+struct MeasurementModel {
+  bool enabled = false;
+  std::vector<int> channels;                 // state indices in order
+  StateVector sigma = StateVector::Zero();   // absolute std dev per state (at the channels)
+  StateVector step = StateVector::Zero();    // quantisation step per state, 0: none
+  uint64_t seed = 1;
+  std::string where;                         // file:line of `measurement`
+};
+
 struct Threshold {
   std::string metric;   // e.g. rmse_after_transient
   std::string channel;  // e.g. alpha_v
@@ -66,6 +87,7 @@ struct Scenario {
   Signal reference[kNy];    // w(t): alpha_v, alpha_h [rad]
   Signal disturbance[kNd];  // d(t): d_v, d_h [N m]
   MeasurementNoise noise;
+  MeasurementModel measurement;
   std::string plant_path;           // resolved; empty when the scenario names no plant
   std::optional<Parameters> plant;  // loaded from plant_path
   // plant_scale: (parameter index, factor) in file order, and where each is.

@@ -42,6 +42,10 @@ inline constexpr const char* kCountMetricNames[] = {"rescales", "saturations", "
 inline constexpr const char* kAfterTransientSuffix = "_after_transient";
 // The report name of the tested rh_lqr run in `reference_mode: paper`.
 inline constexpr const char* kPaperControllerName = "rh_lqr_paper";
+// The report name of the tested controller without its estimator, on the full
+// state (beside a controller with an estimator on a scenario with a
+// `measurement`): what the estimator costs.
+inline constexpr const char* kFullStateControllerName = "rh_lqr_full_state";
 
 struct ValidationOptions {
   std::optional<Parameters> plant;   // --plant: overrides every scenario's plant
@@ -75,6 +79,10 @@ struct RunSummary {
   double wall_time_s = 0;
   bool passed = false;
   std::vector<std::string> threshold_failures;  // "rmse_after_transient.alpha_v = 0.07 > 0.05"
+  // With a state estimator: RMSE of x^ vs the plant's state per state after
+  // the transient (report key estimation_rmse).
+  bool has_estimate = false;
+  StateVector estimation_rmse = StateVector::Zero();
 };
 
 // Value of a named metric (see the header comment), or nullopt when the
@@ -118,6 +126,11 @@ struct ScenarioValidation {
   // controller when that runs another reference mode; nominal plant only (no
   // Monte-Carlo); not part of the verdict. Empty (run.controller "") otherwise.
   ControllerValidation paper;
+  // The tested controller without its estimator (`estimator` none: the full
+  // state), as `rh_lqr_full_state`, when the tested one has an estimator and
+  // the scenario a `measurement`; nominal plant only; not part of the
+  // verdict. Empty (run.controller "") otherwise.
+  ControllerValidation full_state;
   ControllerValidation baseline;  // lqr_hover with the same bounds
   bool passed = false;
 };

@@ -5,11 +5,16 @@
 // Decision variables (all mapped linearly from a normalised box [0, 1]^n, so
 // one CMA-ES step size fits every coordinate):
 //   log10 Q_ii (6), log10 R_ii (2), mu in (0, 1), gamma > 1,
-//   log10 R_min (<= 0), log10 R_max (>= 0), c_hat_filter [s], reference_filter [s].
+//   log10 R_min (<= 0), log10 R_max (>= 0), c_hat_filter [s], reference_filter [s],
+//   and with an estimator (controller key `estimator`) the log10 of its noise
+//   settings: every process_noise entry of the start that is > 0 (states, then
+//   d_v, d_h; an entry of 0 stays 0), then measurement_noise of each measured
+//   channel (NumTuned(start) variables in all).
 // Bounds: TuningBounds (defaults: Q and R within 3 decades of the start's
 // diagonal, mu in [0.5, 0.999], gamma in [1.05, 10], R_min in [min(0.1,
 // start), 1], R_max in [1, max(100, start)], c_hat_filter and
-// reference_filter in [0, max(0.5 s, 2 start)]). The search starts at the
+// reference_filter in [0, max(0.5 s, 2 start)], the estimator's process noise
+// within 2 decades and its measurement noise within 1 decade of the start's). The search starts at the
 // start controller (clipped into the box). Everything not tuned
 // comes from the start controller. An off-diagonal Q or R in the start file
 // keeps its correlation structure: the tuner scales rows/columns,
@@ -44,6 +49,8 @@ namespace trms {
 
 // 6 Q + 2 R + mu + gamma + R_min + R_max + c_hat_filter + reference_filter
 constexpr int kNumTuned = 14;
+// kNumTuned plus the estimator's tuned noise settings (see above).
+int NumTuned(const ControllerConfig& start);
 constexpr double kFailurePenalty = 1e6;
 // The default CMA-ES population: Hansen's 4 + 3 ln n for the 10 variables of
 // Q, R, mu, gamma, kept at 10 for the 14 of today's vector (his formula gives
@@ -62,6 +69,10 @@ struct TuningBounds {
   double log10_r_max_lower, log10_r_max_upper;
   double c_hat_filter_lower, c_hat_filter_upper;
   double reference_filter_lower, reference_filter_upper;
+  // log10 bounds of the estimator's noise std devs (process: states then
+  // d_v, d_h; measurement: per state index); NaN: see above.
+  double log10_process_noise_lower[kNz], log10_process_noise_upper[kNz];
+  double log10_measurement_noise_lower[kNx], log10_measurement_noise_upper[kNx];
   TuningBounds();
   // Fills NaN entries from the start controller.
   void Resolve(const ControllerConfig& start);
@@ -77,6 +88,8 @@ struct TuningBounds {
 //     R_min:   [low, high]       # 0 < low < high <= 1 (searched in log10)
 //     R_max:   [low, high]       # 1 <= low < high (searched in log10)
 //     c_hat_filter: [low, high]  reference_filter: [low, high]   # [s], 0 <= low < high <= 1000
+//     process_noise: {STATE: [low, high], ...}      # estimator noise std devs, > 0 (log10);
+//     measurement_noise: {CHANNEL: [low, high], ...}   # STATE also d_v, d_h
 // Throws InputError naming file:line and the key for unknown keys, lists of
 // the wrong length and non-positive Q/R bounds; the ordering of the bounds is
 // checked later by TuningBounds::IsValid. No section: nothing changes.

@@ -1,0 +1,173 @@
+// The controller's EKF (estimator.h): its file keys, its estimate on fig4 with
+// encoder quantisation (RMSE of x^ vs the plant's state per channel), the
+// tuned controller with the EKF against the full-state one, and a Step that
+// allocates nothing.
+#include "trms/estimator.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "heap_counter.h"
+#include "test_util.h"
+#include "trms/closed_loop.h"
+#include "trms/controller.h"
+#include "trms/metrics.h"
+
+namespace trms {
+namespace {
+
+ControllerConfig Encoders() {
+  return LoadControllerConfig(testing::SourcePath("data/controllers/encoders.yaml"));
+}
+
+// RMSE of w - y per axis for t >= t_from.
+OutputVector TrackingRmse(const ClosedLoopResult& r, double t_from) {
+  OutputVector sum = OutputVector::Zero();
+  long n = 0;
+  for (size_t k = 0; k < r.size(); ++k) {
+    if (r.t[k] < t_from - 1e-9) continue;
+    sum += (r.w[k] - r.y[k]).cwiseAbs2();
+    ++n;
+  }
+  return (sum / static_cast<double>(n)).cwiseSqrt();
+}
+
+TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
+  const ControllerConfig c = Encoders();
+  ASSERT_EQ(c.estimator.type, EstimatorType::kEkf);
+  ASSERT_EQ(c.estimator.measured, (std::vector<int>{kAlphaV, kAlphaH}));
+  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 8.86e-4);
+  EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.005);  // d_v
+  const testing::TempDir dir;
+  const std::string path = dir.File("enc.yaml");
+  SaveControllerConfig(path, c);
+  const ControllerConfig back = LoadControllerConfig(path);
+  EXPECT_EQ(back.estimator.measured, c.estimator.measured);
+  EXPECT_EQ(back.estimator.process_noise, c.estimator.process_noise);
+  EXPECT_EQ(back.estimator.measurement_noise, c.estimator.measurement_noise);
+  EXPECT_EQ(back.estimator.initial_std, c.estimator.initial_std);
+  // No estimator key: none (today's full-state controller).
+  EXPECT_FALSE(LoadControllerConfig(testing::SourcePath("data/controllers/default.yaml"))
+                   .estimator.enabled());
+}
+
+TEST(EstimatorConfig, RejectsBadKeysNamingThem) {
+  const std::string base =
+      "type: rh_lqr\ndelta: 0.01\nQ: [1,1,1,1,1,1]\nR: [1,1]\nmu: 0.9\ngamma: 2\nR_min: 1\n"
+      "R_max: 10\nmax_rescale: 10\nu_min: [-0.03,-0.01]\nu_max: [0.03,0.01]\nrcond_min: 1e-9\n";
+  const std::string pn =
+      "process_noise: {alpha_v: 0, alpha_h: 0, dalpha_v: 0.1, dalpha_h: 0.1, omega_m: 1, omega_t: 1}";
+  const testing::TempDir dir;
+  auto error_of = [&](const std::string& est) {
+    const std::string path = dir.Write("bad_est.yaml", base + est);
+    return testing::InputErrorOf([&] { LoadControllerConfig(path); });
+  };
+  EXPECT_NE(error_of("estimator: {type: ukf}").find("estimator.type = 'ukf'"), std::string::npos);
+  EXPECT_NE(error_of("estimator: {type: ekf, measured: [alpha_v, pitch], " + pn +
+                     ", measurement_noise: {alpha_v: 1}}")
+                .find("unknown channel 'pitch'"),
+            std::string::npos);
+  EXPECT_NE(error_of("estimator: {type: ekf, measured: [alpha_v], " + pn +
+                     ", measurement_noise: {alpha_v: 0}}")
+                .find("estimator.measurement_noise.alpha_v = 0"),
+            std::string::npos);
+  EXPECT_NE(error_of("estimator: {type: ekf, measured: [alpha_v], " + pn + "}")
+                .find("missing keys: measurement_noise"),
+            std::string::npos);
+  EXPECT_NE(error_of("estimator: {type: ekf, measured: [alpha_v], gain: 1, " + pn +
+                     ", measurement_noise: {alpha_v: 1}}")
+                .find("gain"),
+            std::string::npos);
+  EXPECT_NE(error_of("estimator: {type: ekf, measured: [alpha_v], process_noise: {alpha_v: 1}, "
+                     "measurement_noise: {alpha_v: 1}}")
+                .find("missing alpha_h"),
+            std::string::npos);
+}
+
+// fig4 with the encoders' quantisation (data/scenarios/encoders.yaml), 30 s:
+// the EKF's estimate per channel, and the controller on it within 1.5x of the
+// same controller on the full state, on both axes.
+TEST(Ekf, TracksFig4FromQuantisedEncodersWithin1p5xOfFullState) {
+  const Parameters p = NominalParameters();
+  Scenario s = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  s.duration = 30;
+  const ControllerConfig with_ekf = Encoders();
+  ControllerConfig full = with_ekf;
+  full.estimator = EstimatorConfig();
+  auto c_ekf = MakeController(with_ekf, p);
+  auto c_full = MakeController(full, p);
+  ASSERT_TRUE(c_ekf->has_estimator());
+  ASSERT_FALSE(c_full->has_estimator());
+  const ClosedLoopResult r_ekf = RunClosedLoop(s, p, *c_ekf);
+  const ClosedLoopResult r_full = RunClosedLoop(s, p, *c_full);
+  ASSERT_TRUE(r_ekf.ok()) << r_ekf.message;
+  ASSERT_TRUE(r_full.ok()) << r_full.message;
+  ASSERT_EQ(r_ekf.x_hat.size(), r_ekf.size());
+  EXPECT_TRUE(r_full.x_hat.empty());
+  // The controller saw the quantised angles: multiples of 2 pi/2048.
+  const double q = 2 * M_PI / 2048;
+  for (size_t k = 0; k < r_ekf.size(); k += 97) {
+    EXPECT_NEAR(r_ekf.x_measured[k](0) / q, std::round(r_ekf.x_measured[k](0) / q), 1e-6);
+  }
+  const StateVector est = EstimationRmse(r_ekf, s.transient);
+  const OutputVector e_ekf = TrackingRmse(r_ekf, s.transient);
+  const OutputVector e_full = TrackingRmse(r_full, s.transient);
+  std::printf("  estimation RMSE after %g s:", s.transient);
+  for (int i = 0; i < kNx; ++i) std::printf(" %s %.3g", StateName(i), est(i));
+  std::printf("\n  tracking RMSE after transient: ekf %.4g / %.4g rad, full state %.4g / %.4g rad "
+              "(ratio %.3g / %.3g)\n",
+              e_ekf(0), e_ekf(1), e_full(0), e_full(1), e_ekf(0) / e_full(0), e_ekf(1) / e_full(1));
+  // The estimate: the angles below the encoder step, the rates below 0.02 rad/s.
+  EXPECT_LT(est(kAlphaV), q);
+  EXPECT_LT(est(kAlphaH), q);
+  EXPECT_LT(est(kDAlphaV), 0.02);
+  EXPECT_LT(est(kDAlphaH), 0.02);
+  EXPECT_LE(e_ekf(0), 1.5 * e_full(0));
+  EXPECT_LE(e_ekf(1), 1.5 * e_full(1));
+}
+
+// A mismatched measurement section is an input error naming both keys.
+TEST(Ekf, ClosedLoopRejectsOtherChannels) {
+  const Parameters p = NominalParameters();
+  Scenario s = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  s.measurement.channels = {kAlphaH, kAlphaV};
+  auto c = MakeController(Encoders(), p);
+  const std::string e = testing::InputErrorOf([&] { RunClosedLoop(s, p, *c); });
+  EXPECT_NE(e.find("measurement.channels = [alpha_h, alpha_v]"), std::string::npos) << e;
+  EXPECT_NE(e.find("estimator.measured is [alpha_v, alpha_h]"), std::string::npos) << e;
+}
+
+// StepMeasured (EKF update, RH-LQR step on x^, EKF prediction) allocates
+// nothing: replay 10 s of the encoders loop twice through a fresh controller.
+TEST(Ekf, StepMeasuredAllocatesNothing) {
+  if (!testing::HeapCounterAvailable()) GTEST_SKIP() << "heap counter off (sanitizer build)";
+  const Parameters p = NominalParameters();
+  Scenario s = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  s.duration = 10;
+  const ControllerConfig cfg = Encoders();
+  auto recorder = MakeController(cfg, p);
+  const ClosedLoopResult r = RunClosedLoop(s, p, *recorder);
+  ASSERT_TRUE(r.ok()) << r.message;
+  auto c = MakeController(cfg, p);
+  const MeasurementVector y0 = c->estimator().Select(r.x_measured[0]);
+  double sink = 0;
+  const long before = testing::HeapAllocations();
+  for (int pass = 0; pass < 2; ++pass) {
+    c->ResetWithEstimate(r.x[0]);
+    for (size_t k = 0; k < r.size(); ++k) {
+      MeasurementVector y = y0;
+      y = c->estimator().Select(r.x_measured[k]);
+      const ReferenceSample ref = s.ReferenceTrajectory(r.t[k], cfg.reference_filter);
+      sink += c->StepMeasured(r.t[k], y, r.w[k], r.w[k > 0 ? k - 1 : 0], ref).sum();
+    }
+  }
+  EXPECT_EQ(testing::HeapAllocations() - before, 0);
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_EQ(c->estimator().failures(), 0);
+}
+
+}  // namespace
+}  // namespace trms
