@@ -112,7 +112,7 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", "scenario", "controller", "status",
         "rmse_at(α_v)", "rmse_at(α_h)", "verdict");
   for (const auto& sv : report.scenarios) {
-    for (const ControllerValidation* cv : {&sv.tested, &sv.baseline}) {
+    for (const ControllerValidation* cv : {&sv.tested, &sv.full_state, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;
       const auto v = MetricValue(cv->run, "rmse_after_transient", "alpha_v");
       const auto h = MetricValue(cv->run, "rmse_after_transient", "alpha_h");
@@ -123,8 +123,11 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
       if (ok && std::isfinite(*h)) std::snprintf(hs, sizeof hs, "%.5g", *h);
       Print(out, "  %-14s %-10s %-9s %12s %12s %s\n", sv.scenario.name.c_str(),
             cv->run.controller.c_str(), ok ? "ok" : ClosedLoopStatusName(cv->run.status),
-            vs, hs, cv == &sv.baseline ? "(baseline)" : (cv->run.passed ? "pass" : "FAIL"));
-      if (!cv->run.passed) {
+            vs, hs,
+            cv == &sv.baseline     ? "(baseline)"
+            : cv == &sv.full_state ? "(full state)"
+                                   : (cv->run.passed ? "pass" : "FAIL"));
+      if (!cv->run.passed && cv != &sv.full_state) {
         for (const auto& f : cv->run.threshold_failures) Print(out, "      %s\n", f.c_str());
       }
     }

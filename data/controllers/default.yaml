@@ -7,6 +7,8 @@
 # thrust derivative is small. R = s R0 with s in [R_min, R_max] = [1, 10]:
 # R never drops below R0 (the sampled loop at delta = 0.01 s stays stable, max
 # |eig| of the discretised hover loop 0.97), step 6 may soften it tenfold.
+# No `estimator` key: full-state feedback. data/controllers/encoders.yaml is
+# this controller with an extended Kalman filter on the encoder angles.
 type:        rh_lqr
 delta:       0.01
 Q:           [30, 30, 3, 3, 1e-8, 1e-8]

@@ -195,6 +195,21 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
     md << "## " << name << "\n\n";
     md << "Scenario `" << sv.scenario.source << "`, plant: " << sv.plant_source << ", "
        << Fmt(sv.scenario.duration) << " s, transient " << Fmt(sv.scenario.transient) << " s.\n\n";
+    for (const ControllerValidation* cv : {&sv.tested, &sv.paper, &sv.baseline}) {
+      if (cv->run.controller.empty() || !cv->run.has_estimate) continue;
+      md << "Estimator of `" << cv->run.controller
+         << "`: RMSE of x̂ vs the plant's state after the transient (`estimation_rmse`):";
+      for (int i = 0; i < kNx; ++i) {
+        md << (i ? "," : "") << " " << StateName(i) << " " << Fmt(cv->run.estimation_rmse(i)) << " "
+           << StateUnit(i);
+      }
+      md << ".\n\n";
+    }
+    if (!sv.full_state.run.controller.empty()) {
+      md << "`" << kFullStateControllerName
+         << "`: the same controller without its estimator, on the plant's full state (what the "
+            "estimator costs; not part of the verdict).\n\n";
+    }
     std::vector<std::pair<std::string, const ClosedLoopResult*>> traces;
     for (const ControllerValidation* cv : {&sv.tested, &sv.full_state, &sv.paper, &sv.baseline}) {
       if (cv->run.controller.empty()) continue;

@@ -15,6 +15,9 @@
 #include "trms/closed_loop.h"
 #include "trms/controller.h"
 #include "trms/metrics.h"
+#include "trms/tracking_validation.h"
+#include "trms/tuning.h"
+#include "trms/validation_report.h"
 
 namespace trms {
 namespace {
@@ -39,8 +42,8 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   const ControllerConfig c = Encoders();
   ASSERT_EQ(c.estimator.type, EstimatorType::kEkf);
   ASSERT_EQ(c.estimator.measured, (std::vector<int>{kAlphaV, kAlphaH}));
-  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 8.86e-4);
-  EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.005);  // d_v
+  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 1.8e-3);
+  EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.002);  // d_v
   const testing::TempDir dir;
   const std::string path = dir.File("enc.yaml");
   SaveControllerConfig(path, c);
@@ -167,6 +170,121 @@ TEST(Ekf, StepMeasuredAllocatesNothing) {
   EXPECT_EQ(testing::HeapAllocations() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
   EXPECT_EQ(c->estimator().failures(), 0);
+}
+
+// The scenario's `measurement` section: keys, channels, quantisation.
+TEST(ScenarioMeasurement, ParsesAndRejectsNamingTheKey) {
+  const Scenario s = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  ASSERT_TRUE(s.measurement.enabled);
+  EXPECT_EQ(s.measurement.channels, (std::vector<int>{kAlphaV, kAlphaH}));
+  EXPECT_DOUBLE_EQ(s.measurement.step(kAlphaV), 2 * M_PI / 2048);
+  EXPECT_EQ(s.measurement.step(kDAlphaV), 0);
+  EXPECT_FALSE(LoadScenario(testing::SourcePath("data/scenarios/fig4.yaml")).measurement.enabled);
+  const std::string base =
+      "name: m\nduration: 1\nx0: [0,0,0,0,0,0]\nreference: {alpha_v: [{type: constant, value: 0}], "
+      "alpha_h: [{type: constant, value: 0}]}\ndisturbance: {d_v: [{type: constant, value: 0}], "
+      "d_h: [{type: constant, value: 0}]}\ntransient: 0\n";
+  const testing::TempDir dir;
+  auto error_of = [&](const std::string& m) {
+    const std::string path = dir.Write("m.yaml", base + m);
+    return testing::InputErrorOf([&] { LoadScenario(path); });
+  };
+  EXPECT_NE(error_of("measurement: {channels: [yaw]}").find("unknown channel 'yaw'"),
+            std::string::npos);
+  EXPECT_NE(error_of("measurement: {channels: [alpha_v], rate: 100}").find("rate"),
+            std::string::npos);
+  EXPECT_NE(error_of("measurement: {channels: [alpha_v], quantization: {counts_per_rev: 0.5}}")
+                .find("measurement.quantization.counts_per_rev = 0.5"),
+            std::string::npos);
+  EXPECT_NE(error_of("measurement: {channels: [alpha_v], noise: {sigma: {alpha_h: 0.1}}}")
+                .find("measurement.noise.sigma.alpha_h: not one of measurement.channels"),
+            std::string::npos);
+  EXPECT_NE(error_of("measurement: {channels: [omega_m], quantization: {counts_per_rev: 2048}}")
+                .find("no angle"),
+            std::string::npos);
+  EXPECT_NE(error_of("noise: {sigma: 0.001}\nmeasurement: {channels: [alpha_v]}")
+                .find("measurement.noise"),
+            std::string::npos);
+  const std::string ok = dir.Write(
+      "ok.yaml", base + "measurement: {channels: [omega_m, alpha_v], noise: {sigma: {omega_m: 2}, "
+                        "seed: 4}, quantization: {step: {omega_m: 0.5}}}");
+  const Scenario m = LoadScenario(ok);
+  EXPECT_EQ(m.measurement.channels, (std::vector<int>{kOmegaM, kAlphaV}));
+  EXPECT_EQ(m.measurement.sigma(kOmegaM), 2);
+  EXPECT_EQ(m.measurement.step(kOmegaM), 0.5);
+  EXPECT_EQ(m.measurement.seed, 4u);
+}
+
+// `trms tune` with an estimator: its noise settings join the decision
+// vector (log10, bounds from `tuning:` or around the start) and round-trip.
+TEST(Ekf, NoiseSettingsAreTuned) {
+  const ControllerConfig start = Encoders();
+  EXPECT_EQ(NumTuned(start), kNumTuned + kNz + 2);  // every process noise > 0, 2 channels
+  EXPECT_EQ(NumTuned(DefaultControllerConfig()), kNumTuned);
+  TuningBounds b;
+  const testing::TempDir dir;
+  const std::string text =
+      "tuning:\n  process_noise: {d_v: [0.001, 0.02]}\n  measurement_noise: {alpha_h: [1e-4, 1e-2]}\n";
+  const std::string path = dir.File("c.yaml");
+  SaveControllerConfig(path, start);
+  {
+    std::ofstream(path, std::ios::app) << text;
+  }
+  LoadTuningBounds(path, &b);
+  b.Resolve(start);
+  std::string why;
+  ASSERT_TRUE(b.IsValid(&why)) << why;
+  EXPECT_DOUBLE_EQ(b.log10_process_noise_lower[kNx], std::log10(0.001));
+  EXPECT_NEAR(b.log10_process_noise_upper[kDAlphaV], std::log10(0.003) + 2, 1e-12);
+  EXPECT_DOUBLE_EQ(b.log10_measurement_noise_upper[kAlphaH], -2);
+  const Eigen::VectorXd z = DecisionFromConfig(start, b);
+  ASSERT_EQ(z.size(), NumTuned(start));
+  const ControllerConfig back = ConfigFromDecision(start, b, z);
+  for (int i = 0; i < kNz; ++i) {
+    EXPECT_NEAR(back.estimator.process_noise(i) / start.estimator.process_noise(i), 1, 1e-12);
+  }
+  EXPECT_NEAR(back.estimator.measurement_noise(kAlphaV), 1.8e-3, 1e-15);
+  // The upper corner reaches the bounds.
+  const ControllerConfig top = ConfigFromDecision(start, b, Eigen::VectorXd::Ones(z.size()));
+  EXPECT_NEAR(top.estimator.process_noise(kNx), 0.02, 1e-15);
+  EXPECT_NEAR(top.estimator.measurement_noise(kAlphaH), 1e-2, 1e-15);
+  EXPECT_TRUE(top.IsValid(&why)) << why;
+  const std::string bad = dir.Write("bad.yaml", "type: rh_lqr\ntuning:\n  process_noise: {yaw: [1, 2]}\n");
+  EXPECT_NE(testing::InputErrorOf([&] { LoadTuningBounds(bad, &b); })
+                .find("tuning.process_noise.yaw: unknown channel"),
+            std::string::npos);
+}
+
+// trms validate: on a scenario with `measurement`, a controller with an
+// estimator is reported beside itself on the full state, with its estimation
+// RMSE; a scenario without one has no such entry.
+TEST(Ekf, ValidationReportsTheFullStateBesideTheEstimator) {
+  Scenario enc = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  enc.duration = 6;
+  enc.transient = 3;
+  Scenario fig4 = LoadScenario(testing::SourcePath("data/scenarios/fig4.yaml"));
+  fig4.duration = 6;
+  fig4.transient = 3;
+  ValidationOptions o;
+  o.threads = 1;
+  const ValidationReport r = RunValidation(NominalParameters(), Encoders(), {enc, fig4}, o);
+  ASSERT_EQ(r.scenarios.size(), 2u);
+  const ScenarioValidation& e = r.scenarios[0];
+  EXPECT_EQ(e.full_state.run.controller, kFullStateControllerName);
+  EXPECT_FALSE(e.full_state.run.has_estimate);
+  ASSERT_TRUE(e.tested.run.has_estimate);
+  EXPECT_GT(e.tested.run.estimation_rmse(kAlphaV), 0);
+  EXPECT_LT(e.tested.run.estimation_rmse(kAlphaV), 2 * M_PI / 2048);
+  EXPECT_TRUE(r.scenarios[1].full_state.run.controller.empty());
+  // fig4 has no measurement: the estimator gets the exact angles.
+  EXPECT_TRUE(r.scenarios[1].tested.run.has_estimate);
+  const auto j = ValidationReportToJson(r);
+  const auto& js = j["scenarios"]["encoders"];
+  ASSERT_TRUE(js.contains("rh_lqr_full_state"));
+  EXPECT_FALSE(js["rh_lqr_full_state"].contains("estimation_rmse"));
+  EXPECT_DOUBLE_EQ(js["rh_lqr"]["estimation_rmse"]["alpha_v"].get<double>(),
+                   e.tested.run.estimation_rmse(kAlphaV));
+  EXPECT_FALSE(j["scenarios"]["fig4"].contains("rh_lqr_full_state"));
 }
 
 }  // namespace
