@@ -127,12 +127,11 @@ class PyController {
     const long n = est ? static_cast<long>(config_.estimator.measured.size()) : kNx;
     auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(y_in);
     if (!a) PyErr_Clear();
-    if (!a || !(a.ndim() == 1 && a.shape(0) == n)) {
-      std::string got = a ? "shape (" : "a " + std::string(py::str(py::type::of(y_in).attr("__name__")));
-      if (a) {
-        for (py::ssize_t d = 0; d < a.ndim(); ++d) got += (d ? ", " : "") + std::to_string(a.shape(d));
-        got += a.ndim() == 1 ? ",)" : ")";
-      }
+    // Not an array of numbers at all: FiniteVector's message below.
+    if (a && !(a.ndim() == 1 && a.shape(0) == n)) {
+      std::string got = "shape (";
+      for (py::ssize_t d = 0; d < a.ndim(); ++d) got += (d ? ", " : "") + std::to_string(a.shape(d));
+      got += a.ndim() == 1 ? ",)" : ")";
       ThrowValueError(std::string("y: expected ") +
                       (est ? "the estimator's measured channels, " : "the full state, ") +
                       ExpectedY() + ", got " + got);

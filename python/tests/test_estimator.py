@@ -54,7 +54,7 @@ def test_bad_measurements_are_value_errors(ekf):
         ekf.step(0.0, np.zeros((2, 1)), w)
     with pytest.raises(ValueError, match="y"):
         ekf.step(0.0, np.array([math.nan, 0.0]), w)
-    with pytest.raises(ValueError, match="y"):
+    with pytest.raises(ValueError, match="y: expected an array of numbers"):
         ekf.step(0.0, "angles", w)
     full = trms.Controller(model=data("params/table1.yaml"),
                            controller=data("controllers/default.yaml"))
