@@ -1,4 +1,5 @@
 // `trms validate`: the real binary on short scenarios in temporary folders.
+#include <cmath>
 #include <filesystem>
 
 #include <gmock/gmock.h>
@@ -179,6 +180,46 @@ TEST(ValidateCli, SameScenarioNameTwiceIsAnError) {
   const auto r = RunTrms(Validate(a, dir.File("out"), "--scenario " + b), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.err, HasSubstr("short"));
+}
+
+}  // namespace
+}  // namespace trms
+
+namespace trms {
+namespace {
+
+// A controller with a state estimator on a scenario with `measurement`: the
+// run with the estimator beside the same controller on the full state
+// (rh_lqr_full_state), the estimate's RMSE; a measurement of other channels
+// than the estimator's is bad input (exit 2, naming file and keys, no report).
+TEST(ValidateCli, EstimatorBesideTheFullStateAndMismatchedChannels) {
+  TempDir dir;
+  const std::string enc = SourcePath("data/controllers/encoders.yaml");
+  const std::string sc = dir.Write(
+      "short.yaml", std::string(kShort) +
+                        "measurement: {channels: [alpha_v, alpha_h], quantization: "
+                        "{counts_per_rev: 2048}}\n");
+  const std::string cmd = "validate --model " + kModel + " --controller " + enc + " --scenario " +
+                          sc + " --no-plots --quiet --out ";
+  const auto r = RunTrms(cmd + dir.File("out"), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("rh_lqr_full_state"));
+  const nlohmann::json j = nlohmann::json::parse(Slurp(dir.File("out/report.json")));
+  const auto& s = j["scenarios"]["short"];
+  EXPECT_TRUE(s["rh_lqr_full_state"]["rmse_after_transient"]["alpha_v"].is_number());
+  EXPECT_LT(s["rh_lqr"]["estimation_rmse"]["alpha_v"].get<double>(), 2 * M_PI / 2048);
+  EXPECT_THAT(Slurp(dir.File("out/report.md")), HasSubstr("| short | rh_lqr_full_state |"));
+
+  const std::string swapped = dir.Write(
+      "swapped.yaml", std::string(kShort) + "measurement: {channels: [alpha_h, alpha_v]}\n");
+  const auto bad = RunTrms("validate --model " + kModel + " --controller " + enc + " --scenario " +
+                               swapped + " --no-plots --quiet --out " + dir.File("bad"),
+                           dir);
+  EXPECT_EQ(bad.exit_code, 2) << bad.out << bad.err;
+  EXPECT_THAT(bad.err, HasSubstr("swapped.yaml:"));
+  EXPECT_THAT(bad.err, HasSubstr("measurement.channels = [alpha_h, alpha_v]"));
+  EXPECT_THAT(bad.err, HasSubstr("estimator.measured is [alpha_v, alpha_h]"));
+  EXPECT_FALSE(fs::exists(dir.File("bad/report.json")));
 }
 
 }  // namespace

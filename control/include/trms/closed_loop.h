@@ -2,7 +2,8 @@
 // which may differ from the controller's model), a controller sampled every
 // delta with zero-order hold, the scenario's references w(t), disturbance
 // torques d(t) on the plant and optional measurement noise on the state the
-// controller sees (full state feedback).
+// controller sees (full state feedback), or the scenario's measurement model
+// for a controller with a state estimator (below).
 //
 // At t_k = k delta, k = 0..N with N = floor(duration / delta) (+1e-9 for
 // rounding): the plant state x(t_k) is checked against the divergence bounds,

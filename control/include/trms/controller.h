@@ -6,6 +6,9 @@
 // measured full state x(t_k), the reference w(t_k) and w(t_{k-1}) (w(0) at the
 // first sample) and returns the input applied on [t_k, t_{k+1}) (zero-order
 // hold). Step() never allocates and records its own wall time and events.
+// With a state estimator (controller key `estimator`, estimator.h) a rig's
+// measurement of only some channels goes to StepMeasured(), which runs Step()
+// on the estimate x^ (also allocation-free).
 #pragma once
 
 #include <cstdint>
