@@ -66,6 +66,8 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"linear_solver", "--linear-solver"},
       {"logs", "--log"},
       {"loss", "--loss"},
+      {"map", "--map"},
+      {"mat_version", "--mat-version"},
       {"max_iterations", "--max-iterations"},
       {"monte_carlo", "--monte-carlo"},
       {"mpi", "--mpi"},
@@ -167,6 +169,20 @@ void AddScenarioInputs(const Scenario& s, OutputPlan* plan) {
       }
     }
   }
+}
+
+const char* const kMapHelp =
+    "Columns of a .mat log: COLUMN=VARIABLE[:INDEX],... (INDEX 1-based; VARIABLE may be "
+    "a struct field a.b, a struct-array element a.signals(2).values, or a Simulink "
+    "\"Structure with time\"), e.g. t=tout,u_m=simin:2,u_t=simin:3,alpha_v=yout:1, or a YAML "
+    "file of COLUMN: VARIABLE pairs. Default: the variables named like log columns";
+
+std::string DescribeLogOrigin(const Log& log) {
+  std::string s = "  read " + log.source + " (MAT v" + log.origin.version + "):";
+  for (size_t i = 0; i < log.origin.variables.size(); ++i) {
+    s += (i ? ", " : " ") + log.origin.variables[i].first + "=" + log.origin.variables[i].second;
+  }
+  return s + ", " + std::to_string(log.size()) + " rows";
 }
 
 }  // namespace trms::app

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "trms/log.h"
 #include "trms/model.h"
 #include "trms/output_policy.h"
 #include "trms/scenario.h"
@@ -55,5 +56,12 @@ constexpr long long kMaxMonteCarlo = 100000;
 // Adds a scenario's file and every file it refers to (plant, csv terms) to
 // the inputs of `plan`, so no output can replace them.
 void AddScenarioInputs(const Scenario& s, OutputPlan* plan);
+
+// The help text of --map (identify, simulate, validate).
+extern const char* const kMapHelp;
+
+// "  read run.mat (MAT v7.3): t=tout, u_m=simin:1, ..." for a log read from
+// a MAT file.
+std::string DescribeLogOrigin(const Log& log);
 
 }  // namespace trms::app

@@ -21,6 +21,7 @@
 #include "trms/fit_report.h"
 #include "trms/identify.h"
 #include "trms/io.h"
+#include "trms/mat_log.h"
 #include "trms/output_policy.h"
 #include "trms/parameters.h"
 #include "trms/plot.h"
@@ -132,6 +133,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   plan.Input("--params", a.params);
   for (const std::string& p : a.logs) plan.Input("--log", p);
   for (const std::string& p : a.validate) plan.Input("--validate", p);
+  if (!a.map.empty() && a.map.find('=') == std::string::npos) plan.Input("--map", a.map);
   plan.File("--out", a.out);
   plan.File("--report", a.report);
   plan.Folder("--plots", a.plots);
@@ -147,8 +149,14 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     const int n = ++seen[base];
     return n == 1 ? base : base + "#" + std::to_string(n);
   };
-  for (const std::string& p : a.logs) train.push_back({unique_name(p), ReadLog(p)});
-  for (const std::string& p : a.validate) validate.push_back({unique_name(p), ReadLog(p)});
+  const MatColumnMap map = a.map.empty() ? MatColumnMap() : ParseMatColumnMap(a.map);
+  for (const std::string& p : a.logs) train.push_back({unique_name(p), ReadAnyLog(p, map)});
+  for (const std::string& p : a.validate) validate.push_back({unique_name(p), ReadAnyLog(p, map)});
+  for (const std::vector<IdentifyLog>* ls : {&train, &validate}) {
+    for (const IdentifyLog& l : *ls) {
+      if (l.log.origin.format == "mat") out << DescribeLogOrigin(l.log) << "\n";
+    }
+  }
   // A voltage log needs a voltage model and the reverse (both files named).
   for (const IdentifyLog& l : train) CheckLogInput(l.log, start, a.params);
   for (const IdentifyLog& l : validate) CheckLogInput(l.log, start, a.params);
@@ -237,10 +245,13 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "Starting parameters (YAML), e.g. data/params/table1.yaml (torque logs) or "
                   "data/params/voltage_example.yaml (`input: voltage`: u_m,u_t logs)")
       ->required();
-  sub->add_option("--log", args->logs, "Training log (CSV); repeatable: the logs share one parameter set")
+  sub->add_option("--log", args->logs,
+                  "Training log (CSV, or a MATLAB .mat file v5/v7.3); repeatable: the logs share "
+                  "one parameter set")
       ->required();
   sub->add_option("--validate", args->validate,
-                  "Held-out log (CSV) for free-run validation only; repeatable");
+                  "Held-out log (CSV or .mat) for free-run validation only; repeatable");
+  sub->add_option("--map", args->map, kMapHelp);
   auto* free = sub->add_option("--free", args->free,
                                "Comma-separated parameters to fit (all others fixed)");
   auto* fix = sub->add_option("--fix", args->fix,

@@ -1,6 +1,10 @@
 // trms simulate: a log (and its plot) from a parameter file and an input
 // sequence or a built-in identification experiment.
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 
 #include "cli_util.h"
@@ -8,6 +12,7 @@
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/experiment.h"
+#include "trms/mat_log.h"
 #include "trms/parameters.h"
 
 namespace trms::app {
@@ -15,6 +20,7 @@ namespace trms::app {
 namespace {
 struct SimulateArgs {
   std::string params, inputs, excitation = "", x0, columns, out, plot, method = "adams";
+  std::string map, mat_version = "5";
   double duration = 60, dt = 0.01, rtol = 1e-8, atol = 1e-10, noise = 0;
   double amplitude_m = -1, amplitude_t = -1, f_min = -1, f_max = -1;
   uint64_t seed = 1;
@@ -26,18 +32,25 @@ int RunSimulate(const SimulateArgs& a) {
   OutputPlan plan;
   plan.Input("--params", a.params);
   plan.Input("--inputs", a.inputs);
+  if (!a.map.empty() && a.map.find('=') == std::string::npos) plan.Input("--map", a.map);
   plan.File("--out", a.out);
   if (!a.no_plot) plan.File(a.plot.empty() ? "--plot (default)" : "--plot", plot);
   plan.Check();
+  const MatVersion mat_version = ParseMatVersion(a.mat_version);
+  if (!a.map.empty() && !IsMatPath(a.inputs)) {
+    throw InputError("--map: for a .mat --inputs file (--inputs " +
+                     (a.inputs.empty() ? std::string("not given") : a.inputs) + ")");
+  }
   const Parameters params = LoadParameters(a.params);
   Log inputs;
   std::string source;
   if (!a.inputs.empty()) {
     LogReadOptions ro;
     ro.require_state = false;
-    inputs = ReadLog(a.inputs, ro);
+    inputs = ReadAnyLog(a.inputs, a.map.empty() ? MatColumnMap() : ParseMatColumnMap(a.map), ro);
     CheckLogInput(inputs, params, a.params);
     source = a.inputs;
+    if (inputs.origin.format == "mat") std::printf("%s\n", DescribeLogOrigin(inputs).c_str());
   } else {
     const Equilibrium hover = ComputeEquilibrium(params, 0, 0);
     if (!hover.converged) {
@@ -77,13 +90,32 @@ int RunSimulate(const SimulateArgs& a) {
   xo.noise_seed = a.seed;
   if (!a.columns.empty()) xo.columns = ParseStateColumns(a.columns);
   const Log log = SimulateExperiment(params, x0, inputs, xo);
+  // A .mat log is plotted from a CSV copy beside it, removed afterwards.
+  const bool mat = IsMatPath(a.out);
+  std::string plot_csv = a.out;
+  struct RemoveCopy {
+    std::string path;
+    ~RemoveCopy() { if (!path.empty()) std::remove(path.c_str()); }
+  } copy;
+  if (mat && !a.no_plot) {
+    const std::filesystem::path out(a.out);
+    plot_csv = ((out.has_parent_path() ? out.parent_path() : std::filesystem::path(".")) /
+                ("." + out.filename().string() + ".plotXXXXXX"))
+                   .string();
+    const int fd = mkstemp(plot_csv.data());
+    if (fd < 0) throw InputError("--out " + a.out + ": cannot write in its folder");
+    ::close(fd);
+    copy.path = plot_csv;
+    WriteLog(plot_csv, log);
+  }
   // The log and its plot, both or neither.
   OutputTransaction outputs;
-  WriteLog(a.out, log);
-  if (!a.no_plot) PlotLog(log, a.out, plot, "trms simulate: " + source + " (" + a.params + ")");
+  WriteAnyLog(a.out, log, mat_version);
+  if (!a.no_plot) PlotLog(log, plot_csv, plot, "trms simulate: " + source + " (" + a.params + ")");
   outputs.Commit();
-  std::printf("trms simulate: %s, %zu rows over %.3f s -> %s\n", source.c_str(), log.size(),
-              log.t.back() - log.t.front(), a.out.c_str());
+  std::printf("trms simulate: %s, %zu rows over %.3f s -> %s%s\n", source.c_str(), log.size(),
+              log.t.back() - log.t.front(), a.out.c_str(),
+              mat ? (" (MAT v" + std::string(MatVersionName(mat_version)) + ")").c_str() : "");
   if (!a.no_plot) std::printf("  plot: %s\n", plot.c_str());
   return kExitOk;
 }
@@ -97,8 +129,9 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--params", args->params, "Parameter file (YAML), e.g. data/params/table1.yaml")
       ->required();
   auto* inputs = sub->add_option("--inputs", args->inputs,
-                                 "Input CSV with t,tau_m,tau_t [s, N m], or t,u_m,u_t [s, V] for an "
-                                 "`input: voltage` model (optionally d_v,d_h)");
+                                 "Input CSV (or .mat) with t,tau_m,tau_t [s, N m], or t,u_m,u_t [s, V] "
+                                 "for an `input: voltage` model (optionally d_v,d_h)");
+  sub->add_option("--map", args->map, kMapHelp);
   auto* exc = sub->add_option("--excitation", args->excitation,
                               "Built-in experiment around hover: multisine|prbs|chirp|step");
   inputs->excludes(exc);
@@ -130,7 +163,12 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--columns", args->columns,
                   "State columns to log, e.g. alpha_v,alpha_h (default: all six)");
-  sub->add_option("--out", args->out, "Output log (CSV)")->required();
+  sub->add_option("--out", args->out,
+                  "Output log: CSV, or a MATLAB file when it ends in .mat (one N x 1 variable per "
+                  "column: t, tau_m|u_m, ...)")
+      ->required();
+  sub->add_option("--mat-version", args->mat_version, "MAT file version of a .mat --out: 5 or 7.3")
+      ->capture_default_str();
   sub->add_option("--plot", args->plot, "Plot file (PNG; default: the log's name with .png)");
   sub->add_flag("--no-plot", args->no_plot, "Do not plot");
   registry.Add(sub, [args]() {

@@ -25,6 +25,7 @@ namespace trms::app {
 struct IdentifyArgs {
   std::string params, free, fix, loss = "none", linear_solver = "sparse_schur", channels;
   std::string out, report, plots;
+  std::string map;  // MAT files' column mapping (trms/mat_log.h)
   std::vector<std::string> logs, validate, bounds, noise, quantization;
   double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0,
          prediction_horizon = 1.0;
@@ -48,6 +49,7 @@ struct TuneArgs {
 // The flags of `trms validate`.
 struct ValidateArgs {
   std::string model, controller, plant, report_from, out, baseline;
+  std::string recorded, map;  // a log of the controller on the rig, its MAT mapping
   std::vector<std::string> scenarios;
   int monte_carlo = 0;
   int threads = 0;

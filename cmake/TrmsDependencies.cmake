@@ -8,6 +8,10 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 # LAPACK (Fortran interface): ordered QZ/Schur for the CARE solver (control/src/care*.cc).
 find_package(LAPACK REQUIRED)
+# libmatio (MATLAB .mat v5/v7.3 logs, identify/src/mat_log.cc): Debian ships a
+# pkg-config file, no CMake package.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 if(TRMS_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -7,4 +7,4 @@ target_link_libraries(trms_identify
   PUBLIC trms_core Eigen3::Eigen Ceres::ceres
   PRIVATE trms_core_internal ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json
           SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          Threads::Threads trms_warnings)
+          Threads::Threads PkgConfig::MATIO trms_warnings)

@@ -7,6 +7,7 @@
 
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "log_columns.h"
 
 namespace trms {
 
@@ -28,10 +29,9 @@ std::vector<std::string> SplitCsv(const std::string& line) {
   return out;
 }
 
-// Column roles: t, the torque inputs, the voltage inputs, states, disturbances.
-enum Role {
-  kT = 0, kU0 = 1, kV0 = 1 + kNu, kX0 = 1 + 2 * kNu, kD0 = kX0 + kNx, kNumRoles = kD0 + kNd
-};
+}  // namespace
+
+namespace log_internal {
 
 const char* RoleName(int r) {
   if (r == kT) return "t";
@@ -54,7 +54,77 @@ std::string KnownColumns() {
   return s;
 }
 
-}  // namespace
+std::vector<int> CheckColumns(const std::vector<std::string>& names, const std::string& where,
+                              const LogReadOptions& options, Log* log) {
+  std::vector<int> roles;
+  std::array<int, kNumRoles> seen;
+  seen.fill(0);
+  for (const std::string& name : names) {
+    const int r = RoleOf(name);
+    if (r < 0) {
+      throw InputError(where + ": unknown column '" + Printable(name) + "' (known: " +
+                       KnownColumns() + ")");
+    }
+    if (seen[r]++) throw InputError(where + ": duplicate column '" + Printable(name) + "'");
+    roles.push_back(r);
+  }
+  // The input kind, by the columns' names.
+  const bool torque = seen[kU0] || seen[kU0 + 1];
+  const bool voltage = seen[kV0] || seen[kV0 + 1];
+  if (torque && voltage) {
+    std::string found;
+    for (int r = kU0; r < kX0; ++r) {
+      if (seen[r]) found += std::string(found.empty() ? "" : ", ") + RoleName(r);
+    }
+    throw InputError(where + ": both torque and voltage input columns (" + found +
+                     "): a log has either tau_m,tau_t [N m] (a torque log) or u_m,u_t [V] "
+                     "(a voltage log), not both");
+  }
+  if (!torque && !voltage) {
+    throw InputError(where + ": no input column: expected tau_m,tau_t [N m] (a torque log) "
+                     "or u_m,u_t [V] (a voltage log)");
+  }
+  log->input = voltage ? InputKind::kVoltage : InputKind::kTorque;
+  const int u0 = voltage ? kV0 : kU0;
+  std::string missing;
+  for (int r : {static_cast<int>(kT), u0, u0 + 1}) {
+    if (!seen[r]) missing += std::string(missing.empty() ? "" : ", ") + RoleName(r);
+  }
+  if (!missing.empty()) {
+    throw InputError(where + ": missing required columns: " + missing +
+                     (voltage ? " (a voltage log has t, u_m, u_t)" : ""));
+  }
+  if (seen[kD0] != seen[kD0 + 1]) {
+    throw InputError(where + ": d_v and d_h go together (found only one of them)");
+  }
+  log->has_disturbance = seen[kD0] > 0;
+  for (int i = 0; i < kNx; ++i) log->measured[i] = seen[kX0 + i] > 0;
+  if (options.require_state && log->NumMeasured() == 0) {
+    throw InputError(where + ": no state column (need at least one of " +
+                     "alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t)");
+  }
+  return roles;
+}
+
+std::string ValueProblem(double v) {
+  if (!std::isfinite(v)) return "is not finite";
+  if (std::fabs(v) > kMaxLogMagnitude) {
+    return "exceeds the limit |value| <= " + FormatDouble(kMaxLogMagnitude);
+  }
+  return "";
+}
+
+void Row::Set(int r, double v) {
+  if (r == kT) t = v;
+  else if (r < kV0) u(r - kU0) = v;
+  else if (r < kX0) u(r - kV0) = v;
+  else if (r < kD0) x(r - kX0) = v;
+  else d(r - kD0) = v;
+}
+
+}  // namespace log_internal
+
+using namespace log_internal;
 
 int Log::NumMeasured() const {
   int n = 0;
@@ -96,53 +166,7 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
     const std::vector<std::string> fields = SplitCsv(trimmed);
     const std::string where = path + ":" + std::to_string(lineno);
     if (!header_done) {
-      std::array<int, kNumRoles> seen;
-      seen.fill(0);
-      for (const std::string& name : fields) {
-        const int r = RoleOf(name);
-        if (r < 0) {
-          throw InputError(where + ": unknown column '" + Printable(name) + "' (known: " +
-                           KnownColumns() +
-                           ")");
-        }
-        if (seen[r]++) throw InputError(where + ": duplicate column '" + Printable(name) + "'");
-        roles.push_back(r);
-      }
-      // The input kind, by the columns' names.
-      const bool torque = seen[kU0] || seen[kU0 + 1];
-      const bool voltage = seen[kV0] || seen[kV0 + 1];
-      if (torque && voltage) {
-        std::string found;
-        for (int r = kU0; r < kX0; ++r) {
-          if (seen[r]) found += std::string(found.empty() ? "" : ", ") + RoleName(r);
-        }
-        throw InputError(where + ": both torque and voltage input columns (" + found +
-                         "): a log has either tau_m,tau_t [N m] (a torque log) or u_m,u_t [V] "
-                         "(a voltage log), not both");
-      }
-      if (!torque && !voltage) {
-        throw InputError(where + ": no input column: expected tau_m,tau_t [N m] (a torque log) "
-                         "or u_m,u_t [V] (a voltage log)");
-      }
-      log.input = voltage ? InputKind::kVoltage : InputKind::kTorque;
-      const int u0 = voltage ? kV0 : kU0;
-      std::string missing;
-      for (int r : {static_cast<int>(kT), u0, u0 + 1}) {
-        if (!seen[r]) missing += std::string(missing.empty() ? "" : ", ") + RoleName(r);
-      }
-      if (!missing.empty()) {
-        throw InputError(where + ": missing required columns: " + missing +
-                         (voltage ? " (a voltage log has t, u_m, u_t)" : ""));
-      }
-      if (seen[kD0] != seen[kD0 + 1]) {
-        throw InputError(where + ": d_v and d_h go together (found only one of them)");
-      }
-      log.has_disturbance = seen[kD0] > 0;
-      for (int i = 0; i < kNx; ++i) log.measured[i] = seen[kX0 + i] > 0;
-      if (options.require_state && log.NumMeasured() == 0) {
-        throw InputError(where + ": no state column (need at least one of " +
-                         "alpha_v,alpha_h,dalpha_v,dalpha_h,omega_m,omega_t)");
-      }
+      roles = CheckColumns(fields, where, options, &log);
       header_done = true;
       continue;
     }
@@ -150,10 +174,7 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
       throw InputError(where + ": ragged row: " + std::to_string(fields.size()) +
                        " fields, the header has " + std::to_string(roles.size()));
     }
-    double t = 0;
-    InputVector u = InputVector::Zero();
-    StateVector x = StateVector::Zero();
-    DisturbanceVector d = DisturbanceVector::Zero();
+    Row row;
     for (size_t c = 0; c < fields.size(); ++c) {
       const std::string& f = fields[c];
       char* end = nullptr;
@@ -162,29 +183,22 @@ Log ReadLog(const std::string& path, const LogReadOptions& options) {
         throw InputError(where + ": column '" + RoleName(roles[c]) + "': '" + Printable(f) +
                          "' is not a number");
       }
-      if (!std::isfinite(v)) {
+      const std::string problem = ValueProblem(v);
+      if (!problem.empty()) {
         throw InputError(where + ": column '" + RoleName(roles[c]) + "': value '" + Printable(f) +
-                         "' is not finite");
+                         "' " + problem);
       }
-      if (std::fabs(v) > kMaxLogMagnitude) {
-        throw InputError(where + ": column '" + RoleName(roles[c]) + "': value '" + Printable(f) +
-                         "' exceeds the limit |value| <= " + FormatDouble(kMaxLogMagnitude));
-      }
-      const int r = roles[c];
-      if (r == kT) t = v;
-      else if (r < kV0) u(r - kU0) = v;
-      else if (r < kX0) u(r - kV0) = v;
-      else if (r < kD0) x(r - kX0) = v;
-      else d(r - kD0) = v;
+      row.Set(roles[c], v);
     }
+    const double t = row.t;
     if (!log.t.empty() && !(t > log.t.back())) {
       throw InputError(where + ": time " + FormatDouble(t) + " s is not after the previous row's " +
                        FormatDouble(log.t.back()) + " s (time must increase strictly)");
     }
     log.t.push_back(t);
-    log.u.push_back(u);
-    log.x.push_back(x);
-    if (log.has_disturbance) log.d.push_back(d);
+    log.u.push_back(row.u);
+    log.x.push_back(row.x);
+    if (log.has_disturbance) log.d.push_back(row.d);
   }
   if (!header_done) throw InputError(path + ": empty file (expected a header row)");
   if (log.size() < options.min_rows) {

@@ -234,6 +234,16 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
     json lj;
     lj["role"] = held_out ? "validate" : "train";
     lj["source"] = l.log.source;
+    // What was read: a CSV file, or a MAT file's version and the variable
+    // (and column) of each log column.
+    json origin = {{"format", l.log.origin.format}};
+    if (l.log.origin.format == "mat") {
+      origin["version"] = l.log.origin.version;
+      json vars = json::object();
+      for (const auto& [column, variable] : l.log.origin.variables) vars[column] = variable;
+      origin["variables"] = vars;
+    }
+    lj["origin"] = origin;
     lj["rows"] = l.log.size();
     lj["duration"] = Num(l.log.t.back() - l.log.t.front());
     json ch = json::array();

@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.16)
 # The numerical libraries (identify/, control/) keep reporting out:
-#  - their public headers include neither nlohmann_json nor yaml-cpp (the JSON
+#  - their public headers include neither nlohmann_json, yaml-cpp nor matio (the JSON
 #    and YAML formats live in report/ and in the readers' .cc files);
 #  - their messages name options by field (`budget`), never by a CLI flag
 #    ("--budget"): the CLI (apps/) adds its flags.
@@ -15,7 +15,7 @@ if(_nh LESS 10)
   message(FATAL_ERROR "only ${_nh} public headers found under ${SOURCE_DIR}: wrong folder?")
 endif()
 foreach(_h IN LISTS _headers)
-  file(STRINGS "${_h}" _hits REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"](nlohmann/|yaml-cpp/)")
+  file(STRINGS "${_h}" _hits REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"](nlohmann/|yaml-cpp/|matio)")
   foreach(_l IN LISTS _hits)
     list(APPEND _bad "${_h}: ${_l}")
   endforeach()

@@ -12,14 +12,25 @@
 
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "trms/model.h"
 
 namespace trms {
 
+// What a log was read from, for reports: a CSV file, or a MAT file
+// (trms/mat_log.h) with its version and, per log column, the variable (and
+// column) it came from.
+struct LogOrigin {
+  std::string format = "csv";  // "csv" or "mat"
+  std::string version;         // "5" or "7.3" for a MAT file
+  std::vector<std::pair<std::string, std::string>> variables;  // column -> "simin:2"
+};
+
 struct Log {
   std::string source;                 // file it was read from (for messages)
+  LogOrigin origin;
   std::vector<double> t;              // [s], strictly increasing
   InputKind input = InputKind::kTorque;  // tau_m,tau_t [N m] or u_m,u_t [V]
   std::vector<InputVector> u;         // [N m] or [V] (input)
