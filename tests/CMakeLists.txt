@@ -35,6 +35,8 @@ if(TRMS_BUILD_TESTS)
     ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances_2x1.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
   target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
+  # The MAT-log tests write their .mat files with matio (mat_log_test.cc).
+  target_link_libraries(trms_identify_tests PRIVATE PkgConfig::MATIO)
 endif()
 
 if(TRMS_BUILD_BENCHMARKS)

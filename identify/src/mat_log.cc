@@ -462,7 +462,20 @@ Log ReadMatLog(const std::string& path, const MatColumnMap& given, const LogRead
   log.source = path;
   log.origin.format = "mat";
   log.origin.version = reader.version();
-  const std::vector<int> roles = CheckColumns(names, path, options, &log);
+  std::vector<int> roles;
+  try {
+    roles = CheckColumns(names, path, options, &log);
+  } catch (const InputError& e) {
+    if (!given.empty()) throw;
+    // The columns were found by name: say which, and what else there is.
+    std::string found;
+    for (const auto& [column, source] : map) {
+      found += (found.empty() ? "" : ", ") + column + "=" + source.variable;
+    }
+    throw InputError(std::string(e.what()) + " (columns found by name: " + found +
+                     "; give the columns' variables with `map`). Variables in the file: " +
+                     reader.Variables());
+  }
   // Each column's values, checked.
   std::vector<std::vector<double>> columns;
   for (size_t c = 0; c < map.size(); ++c) {
