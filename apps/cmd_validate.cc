@@ -6,12 +6,15 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "cli_util.h"
 #include "commands.h"
 #include "stages.h"
 #include "trms/errors.h"
 #include "trms/lqr_hover.h"
+#include "trms/mat_log.h"
+#include "trms/recorded_validation.h"
 #include "trms/output_policy.h"
 #include "trms/tracking_validation.h"
 #include "trms/tuning.h"
@@ -39,6 +42,20 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
                          "' is also the name of " + scenarios[k].source);
       }
     }
+  }
+  // --recorded: a log of the controller on the rig, compared with the
+  // simulated prediction of its (one) scenario; checked before any closed loop.
+  std::optional<Log> recorded_log;
+  if (!a.map.empty() && a.recorded.empty()) throw InputError("--map: only with --recorded FILE.mat");
+  if (!a.recorded.empty()) {
+    if (scenarios.size() != 1) {
+      throw InputError("--recorded: a recorded run is a run of one scenario; give exactly one "
+                       "--scenario (got " + std::to_string(scenarios.size()) + ")");
+    }
+    recorded_log = ReadAnyLog(a.recorded, a.map.empty() ? MatColumnMap() : ParseMatColumnMap(a.map));
+    CheckLogInput(*recorded_log, model, a.model);
+    TracesFromLog(scenarios[0], *recorded_log);  // throws on a log that cannot be that run
+    if (recorded_log->origin.format == "mat") Print(out, "%s\n", DescribeLogOrigin(*recorded_log).c_str());
   }
   ValidationOptions opt;
   if (!a.plant.empty()) {
@@ -85,6 +102,8 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   plan.Input("--plant", a.plant);
   plan.Input("--baseline", a.baseline);
   plan.Input("--report-from", a.report_from);
+  plan.Input("--recorded", a.recorded);
+  if (!a.map.empty() && a.map.find('=') == std::string::npos) plan.Input("--map", a.map);
   for (const Scenario& s : scenarios) AddScenarioInputs(s, &plan);
   plan.WholeFolder("--out", a.out);
   plan.Check();
@@ -104,8 +123,15 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   ValidationReport named = report;
   named.model_source = a.model;
   named.controller_source = a.controller;
+  std::optional<RecordedValidation> recorded;
+  if (recorded_log) {
+    recorded = ValidateRecorded(scenarios[0], config, *recorded_log, report.scenarios[0].tested.run);
+    // The verdict needs the recorded run to hold the scenario's thresholds too.
+    named.all_passed = named.all_passed && recorded->passed;
+  }
   if (result_out) *result_out = named;
-  const auto files = WriteValidationOutputs(named, folder.staging(), !a.no_plots);
+  const auto files = WriteValidationOutputs(named, folder.staging(), !a.no_plots,
+                                            recorded ? &*recorded : nullptr);
   folder.Commit();  // the new folder replaces the previous one as a whole
   Print(out, "trms validate: %s (%s) on %zu scenario(s), %.2f s wall\n", a.controller.c_str(),
         ControllerTypeName(config.type), scenarios.size(), report.wall_time_s);
@@ -132,10 +158,30 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   if (!report.baseline_failure.empty()) {
     Print(out, "  baseline failed: %s\n", report.baseline_failure.c_str());
   }
+  if (recorded) {
+    auto num = [](double v) {
+      char b[32] = "-";
+      if (std::isfinite(v)) std::snprintf(b, sizeof b, "%.5g", v);
+      return std::string(b);
+    };
+    Print(out, "  recorded run %s (%zu rows): %s\n", a.recorded.c_str(), recorded->traces.size(),
+          recorded->passed ? "pass" : "FAIL");
+    for (const auto& f : recorded->run.threshold_failures) Print(out, "      %s\n", f.c_str());
+    Print(out, "  %-30s %-8s %12s %12s %12s\n", "sim-to-real gap", "channel", "recorded",
+          "simulated", "gap");
+    for (const MetricGap& g : recorded->gaps) {
+      if (g.metric != "rmse_after_transient" && g.metric != "max_abs_error_after_transient" &&
+          g.metric != "effort_after_transient") {
+        continue;
+      }
+      Print(out, "  %-30s %-8s %12s %12s %12s\n", g.metric.c_str(), g.channel.c_str(),
+            num(g.recorded).c_str(), num(g.simulated).c_str(), num(g.gap).c_str());
+    }
+  }
   Print(out, "  report: %s/report.json, %s/report.md (%zu files)\n", a.out.c_str(), a.out.c_str(),
         files.size());
-  Print(out, "  verdict: %s\n", report.all_passed ? "PASS" : "FAIL");
-  return report.all_passed ? kExitOk : kExitFailed;
+  Print(out, "  verdict: %s\n", named.all_passed ? "PASS" : "FAIL");
+  return named.all_passed ? kExitOk : kExitFailed;
 }
 
 void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
@@ -161,6 +207,11 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", a->out, "Output folder")->required();
+  sub->add_option("--recorded", a->recorded,
+                  "Log (CSV or .mat) of the controller running the --scenario on the rig: its "
+                  "metrics beside the simulated prediction, and the sim-to-real gap per metric "
+                  "and channel (report.json `recorded`); the verdict needs it to pass too");
+  sub->add_option("--map", a->map, kMapHelp);
   sub->add_flag("--no-plots", a->no_plots, "Skip the plots");
   sub->add_flag("--accurate", a->accurate,
                 "High-accuracy plant integration: CVODE Adams at rtol 1e-10 (default: "

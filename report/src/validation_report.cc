@@ -117,7 +117,58 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
   return j;
 }
 
+nlohmann::json RecordedValidationToJson(const RecordedValidation& r) {
+  nlohmann::json j;
+  j["source"] = r.source;
+  nlohmann::json origin = {{"format", r.origin.format}};
+  if (r.origin.format == "mat") {
+    origin["version"] = r.origin.version;
+    nlohmann::json vars = nlohmann::json::object();
+    for (const auto& [column, variable] : r.origin.variables) vars[column] = variable;
+    origin["variables"] = vars;
+  }
+  j["origin"] = origin;
+  j["scenario"] = r.scenario;
+  j["rows"] = r.traces.size();
+  j["t_begin"] = r.traces.t.empty() ? nlohmann::json() : Num(r.traces.t.front());
+  j["t_end"] = r.traces.t.empty() ? nlohmann::json() : Num(r.traces.t.back());
+  j["passed"] = r.passed;
+  j["threshold_failures"] = r.run.threshold_failures;
+  j["unchecked_thresholds"] = r.unchecked_thresholds;
+  j["simulated_status"] = ClosedLoopStatusName(r.simulated.status);
+  j["gap_definition"] = "recorded - simulated";
+  nlohmann::json metrics = nlohmann::json::object(), simulated = metrics, gap = metrics;
+  for (const MetricGap& g : r.gaps) {
+    metrics[g.metric][g.channel] = Num(g.recorded);
+    simulated[g.metric][g.channel] = Num(g.simulated);
+    gap[g.metric][g.channel] = Num(g.gap);
+  }
+  j["metrics"] = metrics;
+  j["simulated"] = simulated;
+  j["gap"] = gap;
+  return j;
+}
+
 namespace {
+
+// report.md's section of a recorded run.
+void RecordedMarkdown(const RecordedValidation& r, std::ostringstream& md) {
+  md << "## Recorded run: " << r.scenario << "\n\n";
+  md << "Log `" << r.source << "` (" << r.origin.format
+     << (r.origin.format == "mat" ? " v" + r.origin.version : std::string()) << ", "
+     << r.traces.size() << " rows, " << Fmt(r.traces.t.front(), 6) << " .. "
+     << Fmt(r.traces.t.back(), 6) << " s), references from the scenario at the log's times. "
+     << "Verdict of the log: **" << (r.passed ? "pass" : "fail") << "**";
+  for (const auto& f : r.run.threshold_failures) md << "; " << f;
+  for (const auto& u : r.unchecked_thresholds) md << "; unchecked: " << u;
+  md << ".\n\n| metric | channel | recorded | simulated | gap (recorded - simulated) |\n"
+        "|---|---|---|---|---|\n";
+  for (const MetricGap& g : r.gaps) {
+    md << "| " << g.metric << " | " << g.channel << " | " << Fmt(g.recorded) << " | "
+       << Fmt(g.simulated) << " | " << Fmt(g.gap) << " |\n";
+  }
+  md << "\n";
+}
 
 std::string Rel(const std::string& path) { return std::filesystem::path(path).filename().string(); }
 
@@ -136,7 +187,8 @@ void WriteEnvelope(const std::string& path, const MonteCarloSummary& mc) {
 }  // namespace
 
 std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
-                                                const std::string& out_dir, bool plots) {
+                                                const std::string& out_dir, bool plots,
+                                                const RecordedValidation* recorded) {
   namespace fs = std::filesystem;
   MakeDirectories(out_dir);
   std::vector<std::string> written;
@@ -318,9 +370,42 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
       emit(fig, "montecarlo", "Monte-Carlo");
     }
   }
+  if (recorded) {
+    RecordedMarkdown(*recorded, md);
+    const std::string rec = file("traces_" + recorded->scenario + "_recorded.csv");
+    WriteTraces(rec, recorded->traces);
+    written.push_back(rec);
+    const ScenarioValidation* sim = nullptr;
+    for (const auto& sv : report.scenarios) {
+      if (sv.scenario.name == recorded->scenario) sim = &sv;
+    }
+    if (can_plot && sim) {
+      const std::string sim_csv =
+          file("traces_" + recorded->scenario + "_" + sim->tested.run.controller + ".csv");
+      Figure fig;
+      fig.title = recorded->scenario + ": recorded run vs simulated prediction";
+      for (int ch = 0; ch < 2; ++ch) {
+        const char* out = ch == 0 ? "alpha_v" : "alpha_h";
+        PlotPanel p;
+        p.ylabel = std::string(out) + " [rad]";
+        p.lines.push_back({rec, 1, CsvColumn(rec, ch == 0 ? "w_alpha_v" : "w_alpha_h"),
+                           "reference", "lines lw 2 dt 2 lc rgb 'black'", ""});
+        p.lines.push_back({sim_csv, 1, CsvColumn(sim_csv, out),
+                           "simulated (" + sim->tested.run.controller + ")", "lines", ""});
+        p.lines.push_back({rec, 1, CsvColumn(rec, out), "recorded", "lines", ""});
+        fig.panels.push_back(p);
+      }
+      const std::string png = file(recorded->scenario + "_recorded.png");
+      RenderFigure(fig, png);
+      written.push_back(png);
+      md << "![" << recorded->scenario << " recorded](" << Rel(png) << ")\n\n";
+    }
+  }
   if (plots && !can_plot) md << "(gnuplot not found: no plots were made)\n";
   const std::string json_path = file("report.json");
-  WriteFileAtomically(json_path, ValidationReportToJson(report).dump(2) + "\n");
+  nlohmann::json report_json = ValidationReportToJson(report);
+  if (recorded) report_json["recorded"] = RecordedValidationToJson(*recorded);
+  WriteFileAtomically(json_path, report_json.dump(2) + "\n");
   written.push_back(json_path);
   const std::string md_path = file("report.md");
   WriteFileAtomically(md_path, md.str());
