@@ -37,6 +37,7 @@ if(TRMS_BUILD_TESTS)
   target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
   # The MAT-log tests write their .mat files with matio (mat_log_test.cc).
   target_link_libraries(trms_identify_tests PRIVATE PkgConfig::MATIO)
+  target_link_libraries(trms_cli_tests PRIVATE PkgConfig::MATIO)
 endif()
 
 if(TRMS_BUILD_BENCHMARKS)

@@ -348,8 +348,11 @@ class MatReader {
 MatColumnMap DefaultMap(MatReader& reader, const std::string& path) {
   MatColumnMap map;
   const auto infos = reader.Infos();
-  for (const auto& [name, cls] : infos) {
-    if (RoleOf(name) >= 0) map.push_back({name, {name, 0}});
+  // In log-column order (t, inputs, states, disturbances), whatever the file's.
+  for (int r = 0; r < kNumRoles; ++r) {
+    for (const auto& [name, cls] : infos) {
+      if (name == RoleName(r)) map.push_back({name, {name, 0}});
+    }
   }
   if (!map.empty()) return map;
   std::vector<std::string> structs;
