@@ -232,6 +232,7 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);
   o.Get("identifiability_threshold", &a.threshold);
   o.Get("x0_window", &a.x0_window);
+  o.Get("map", &a.map);
   o.Get("out", &a.out);
   o.Get("report", &a.report);
   o.Get("plots", &a.plots);
@@ -272,6 +273,8 @@ py::dict Validate(py::handle model, py::handle controller, py::handle scenarios,
   o.Get("out", &a.out);
   o.Get("plots", &plots);
   o.Get("accurate", &a.accurate);
+  o.Get("recorded", &a.recorded);
+  o.Get("map", &a.map);
   o.Get("quiet", &a.quiet);
   o.Finish();
   a.no_plots = !plots;
@@ -285,7 +288,14 @@ py::dict Validate(py::handle model, py::handle controller, py::handle scenarios,
     throw std::runtime_error("validate: " + a.controller +
                              ": the controller cannot be built (verdict FAIL, no report)");
   }
-  py::dict d = JsonToPython(ValidationReportToJson(report));
+  nlohmann::json j = ValidationReportToJson(report);
+  if (!a.recorded.empty()) {
+    // The recorded run's section (and its verdict) as report.json has them.
+    const nlohmann::json on_disk = nlohmann::json::parse(ReadFile(a.out + "/report.json"));
+    j["recorded"] = on_disk.at("recorded");
+    j["all_passed"] = on_disk.at("all_passed");
+  }
+  py::dict d = JsonToPython(j);
   (void)rc;
   return d;
 }
@@ -338,7 +348,9 @@ void BindStages(py::module_& m) {
         }, py::arg("model"), py::arg("controller"), py::arg("scenarios"),
         "`trms validate` (apps/stages.h RunValidate): the dict of its report.json. Options "
         "are its flags: plant, baseline, monte_carlo, report_from, seed, threads, accurate, "
-        "out (the folder; default: a temporary one), plots (False), quiet (True).");
+        "recorded (a log, CSV or .mat, of the controller on the rig: the dict's `recorded`), "
+        "map (its .mat columns), out (the folder; default: a temporary one), plots (False), "
+        "quiet (True).");
   m.def("tune", [](py::handle model, py::handle controller, py::handle scenarios, py::kwargs kw) {
           return Tune(model, controller, scenarios, kw);
         }, py::arg("model"), py::arg("controller"), py::arg("scenarios"),

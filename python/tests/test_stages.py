@@ -134,3 +134,33 @@ def test_long_calls_release_the_gil(table1, default_controller):
     worker.join()
     assert done["r"]["all_passed"]
     assert elapsed > 0.3 and ticks > 0.3 * elapsed / 0.002, (ticks, elapsed)
+
+
+def test_mat_logs_and_a_recorded_run(tmp_path, table1, default_controller):
+    """A .mat log through trms.identify, and validate(recorded=...) as the CLI's report."""
+    mat = tmp_path / "run.mat"
+    p = run_cli("simulate", "--params", table1, "--excitation", "multisine", "--duration", 10,
+                "--no-plot", "--out", mat)
+    assert p.returncode == 0
+    r = trms.identify([str(mat)], table1, free="a1,b1")
+    assert r.ok
+    assert r.report["logs"]["run.mat"]["origin"] == {
+        "format": "mat", "version": "5",
+        "variables": {c: c for c in ["t", "tau_m", "tau_t", "alpha_v", "alpha_h", "dalpha_v",
+                                     "dalpha_h", "omega_m", "omega_t"]}}
+    assert r.estimates["a1"] == pytest.approx(trms.load_params(table1)["a1"], rel=1e-6)
+    # The closed loop's own run as the recorded one: no gap.
+    scenario = data("scenarios/fig4.yaml")
+    run_cli("validate", "--model", table1, "--controller", default_controller, "--scenario",
+            scenario, "--out", tmp_path / "sim", "--no-plots", "--quiet")
+    traces = (tmp_path / "sim" / "traces_fig4_rh_lqr.csv").read_text().splitlines()
+    keep = [0] + list(range(3, 13))  # t, the states, the inputs, d
+    (tmp_path / "rig.csv").write_text(
+        "\n".join(",".join(row.split(",")[i] for i in keep) for row in traces) + "\n")
+    py = trms.validate(table1, default_controller, scenario, recorded=str(tmp_path / "rig.csv"))
+    rec = py["recorded"]
+    assert rec["rows"] == 6001 and rec["passed"]
+    assert all(g == 0 for chans in rec["gap"].values() for g in chans.values())
+    with pytest.raises(ValueError, match="leave scenario"):
+        (tmp_path / "late.csv").write_text("t,tau_m,tau_t,alpha_v,alpha_h\n0,0,0,0,0\n99,0,0,0,0\n")
+        trms.validate(table1, default_controller, scenario, recorded=str(tmp_path / "late.csv"))

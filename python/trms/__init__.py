@@ -70,7 +70,9 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     `validate`. Options are the CLI's flags: free, fix, bound, segment,
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
     channels, auto_fix, auto_fix_rounds, identifiability_threshold, x0_window,
-    out (FIT.yaml; default: a temporary file), report, plots, quiet (True)."""
+    map (the columns of .mat logs, as --map), out (FIT.yaml; default: a
+    temporary file), report, plots, quiet (True). A log may be a CSV or a
+    MATLAB .mat file."""
     r = _trms._identify(logs, params, list(validate) if not isinstance(validate, str)
                         else [validate], dict(options))
     return IdentifyResult(**r)
