@@ -71,6 +71,20 @@ int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r, std::ostream& out
     }
     return kExitFailed;
   }
+  const RobustnessCheck& rc = r.robustness_check;
+  if (rc.performed && rc.returned != "best") {
+    std::fprintf(stderr,
+                 "trms tune: robustness check: the search's best fails where the start succeeds "
+                 "(%zu of %zu plant x scenario runs, e.g. %s on %s: %s); returning %s\n",
+                 rc.regressions.size(), rc.plants.size() * r.start_metrics.size(),
+                 rc.regressions.empty() ? "-" : rc.regressions[0].scenario.c_str(),
+                 rc.regressions.empty() ? "-" : rc.regressions[0].plant.c_str(),
+                 rc.regressions.empty() ? "-" : rc.regressions[0].failure.c_str(),
+                 rc.returned == "start"
+                     ? "the start controller"
+                     : ("the " + std::to_string(rc.returned_rank + 1) + "th best candidate, which does not")
+                           .c_str());
+  }
   OutputTransaction outputs;  // the controller, the report and the plot, or none
   SaveControllerConfig(a.out, r.best,
                        {"Tuned by trms tune from " + a.controller + " (objective " +
@@ -100,6 +114,13 @@ int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r, std::ostream& out
     Print(out, "  %-12s rmse after transient alpha_v %s -> %s rad, alpha_h %s -> %s rad\n",
                 s1.scenario.c_str(), rmse(s0, 0).c_str(), rmse(s1, 0).c_str(),
                 rmse(s0, 1).c_str(), rmse(s1, 1).c_str());
+  }
+  if (rc.performed) {
+    Print(out, "  robustness check on %zu plants (nominal + %zu perturbed) x %zu scenarios: %s\n",
+          rc.plants.size(), rc.plants.size() - 1, r.start_metrics.size(),
+          rc.returned == "best" ? "the best candidate fails nowhere the start succeeds"
+          : rc.returned == "start" ? "returned the start"
+                                   : "returned a candidate that passes");
   }
   Print(out, "  tuned controller: %s%s%s\n", a.out.c_str(),
               a.report.empty() ? "" : ", report: ", a.report.c_str());
@@ -136,7 +157,14 @@ int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
   o.sigma0 = a.sigma0;
   o.population = a.population;
   o.restarts = a.restarts;
-  o.robust = a.robust;
+  // Robust by default: the nominal plant plus K perturbed ones (the report's
+  // covariance, else the +-15 % corners), and the guard after the search.
+  o.robust = a.robust >= 0 ? a.robust : (a.nominal ? 0 : kDefaultRobustPlants);
+  if (!a.nominal) {
+    o.include_nominal = true;
+    o.robustness_check = true;
+    if (a.report_from.empty()) o.family = PlantFamily::kCorners;
+  }
   if (a.cost == "iae") o.cost = TrackingCost::kIae;
   else if (a.cost != "ise") throw InputError("--cost: '" + a.cost + "' (expected ise or iae)");
   if (a.robust_stat == "worst") o.robust_statistic = RobustStatistic::kWorst;
@@ -164,7 +192,7 @@ int RunTune(const TuneArgs& a, std::ostream& out, TuningResult* result_out) {
   // The bounds come from the start file's tuning: section (and the flags).
   if (!resolved.bounds.IsValid(&why)) throw InputError(a.controller + ": tuning: " + why);
   if (!resolved.IsValid(&why)) throw InputError(why);
-  const std::vector<Parameters> plants = TuningPlants(resolved);
+  const std::vector<Parameters> plants = TuningPlants(resolved, model);
   const CandidateFunction cost = [&](const Eigen::VectorXd& z) {
     return CandidateCost(model, start, scenarios, plants, resolved, z);
   };
@@ -223,8 +251,13 @@ void RegisterTune(CLI::App& app, CommandRegistry& registry) {
       ->check(SeedValidator())
       ->capture_default_str();
   sub->add_option("--robust", a->robust,
-                  "Evaluate every candidate on K plants drawn from --report-from")
-      ->capture_default_str();
+                  "K perturbed plants every candidate is also scored on: drawn from --report-from's "
+                  "covariance, else the +-15 % corner family (default " +
+                      std::to_string(kDefaultRobustPlants) + "; with --nominal: 0, and K plants "
+                      "from --report-from replace the nominal one, as before)");
+  sub->add_flag("--nominal", a->nominal,
+                "Score on the nominal plant only, no robustness check (the behaviour before "
+                "robust-by-default)");
   sub->add_option("--robust-stat", a->robust_stat, "mean or worst cost over the robust plants")
       ->capture_default_str();
   sub->add_option("--report-from", a->report_from, "Identification report (trms identify --report)");

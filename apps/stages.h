@@ -40,9 +40,11 @@ struct TuneArgs {
   std::vector<std::string> scenarios;
   int64_t budget = 1500;
   double time_limit = 0, effort_weight = 0, sigma0 = 0.1;
-  int threads = 0, robust = 0, population = 0, restarts = 0;
+  // robust < 0: the default count (kDefaultRobustPlants without --nominal, else 0).
+  int threads = 0, robust = -1, population = 0, restarts = 0;
   uint64_t seed = 1;
   bool mpi = false, quiet = false;
+  bool nominal = false;  // --nominal: the nominal plant only, no robustness check
 };
 
 // The flags of `trms validate`.

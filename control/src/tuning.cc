@@ -11,6 +11,7 @@
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/metrics.h"
+#include "trms/robust_tuning.h"
 #include "trms/yaml_util.h"
 
 namespace trms {
@@ -204,8 +205,11 @@ bool TuningOptions::IsValid(std::string* why) const {
   }
   if (!(sigma0 > 0 && sigma0 <= 1)) return fail("sigma0 must be in (0, 1]");
   if (robust < 0) return fail("`robust` must be >= 0");
-  if (robust > 0 && !distribution) {
+  if (robust > 0 && family == PlantFamily::kDistribution && !distribution) {
     return fail("`robust` needs `distribution` (the plants' distribution, from an identification report)");
+  }
+  if (family == PlantFamily::kCorners && !(family_spread > 0 && family_spread < 1)) {
+    return fail("`family_spread` must be in (0, 1), got " + FormatDouble(family_spread));
   }
   if (threads < 0) return fail("`threads` must be >= 0");
   return closed_loop.IsValid(why);
@@ -255,7 +259,17 @@ Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds
   return z.cwiseMax(0.0).cwiseMin(1.0);
 }
 
+std::vector<Parameters> TuningPlants(const TuningOptions& options, const Parameters& model) {
+  if (options.family == PlantFamily::kCorners) {
+    return CornerPlants(model, options.family_spread, options.robust, options.seed);
+  }
+  return TuningPlants(options);
+}
+
 std::vector<Parameters> TuningPlants(const TuningOptions& options) {
+  if (options.family == PlantFamily::kCorners && options.robust > 0) {
+    throw InputError("`family`: the corner family perturbs the model: TuningPlants(options, model)");
+  }
   std::vector<Parameters> plants;
   for (int k = 0; k < options.robust; ++k) {
     plants.push_back(DrawPlant(*options.distribution, options.seed, static_cast<uint64_t>(k)).params);
@@ -351,17 +365,18 @@ double EvaluateTuningObjective(const Parameters& model, const ControllerConfig& 
     return failed ? worst_failure : std::min(j * norm, kRegularCap);
   };
   if (plants.empty()) return plant_cost(nullptr, per_scenario);
-  double agg = options.robust_statistic == RobustStatistic::kMean ? 0.0 : -1.0;
-  for (size_t k = 0; k < plants.size(); ++k) {
-    const double c = plant_cost(&plants[k], nullptr);
-    if (options.robust_statistic == RobustStatistic::kMean) {
-      agg += c / static_cast<double>(plants.size());
-    } else {
-      agg = std::max(agg, c);
-    }
+  std::vector<double> costs;
+  if (options.include_nominal) costs.push_back(plant_cost(nullptr, per_scenario));
+  for (const Parameters& p : plants) costs.push_back(plant_cost(&p, nullptr));
+  if (per_scenario && !options.include_nominal) plant_cost(nullptr, per_scenario);  // for the report
+  // A candidate failing on any plant is a failure, ranked by its earliest one.
+  double worst = 0, mean = 0;
+  for (const double c : costs) {
+    worst = std::max(worst, c);
+    mean += c / static_cast<double>(costs.size());
   }
-  if (per_scenario) plant_cost(nullptr, per_scenario);  // nominal figures for the report
-  return agg;
+  if (worst >= kFailurePenalty) return worst;
+  return options.robust_statistic == RobustStatistic::kMean ? mean : worst;
 }
 
 double CandidateCost(const Parameters& model, const ControllerConfig& start,
@@ -398,7 +413,7 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   auto elapsed = [&]() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  const std::vector<Parameters> plants = TuningPlants(options);
+  const std::vector<Parameters> plants = TuningPlants(options, model);
   TuningResult result;
   result.start = start_in;
   // The start as the optimiser sees it (clipped into the box).
@@ -431,6 +446,10 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   }
   Eigen::VectorXd best_z = z0;
   double best = result.start_cost;
+  // The best candidates below the start's cost, best first: the guard's
+  // fall-backs when the best one fails where the start succeeds.
+  constexpr size_t kArchive = 12;
+  std::vector<std::pair<double, Eigen::VectorXd>> archive;
   while (!cma.Done()) {
     const std::vector<Eigen::VectorXd>& xs = cma.Ask();
     const std::vector<double> costs = eval(xs);
@@ -443,6 +462,14 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
       if (costs[i] < best) {
         best = costs[i];
         best_z = xs[i];
+      }
+      if (options.robustness_check && costs[i] < result.start_cost &&
+          (archive.size() < kArchive || costs[i] < archive.back().first)) {
+        archive.emplace_back(costs[i], xs[i]);
+        // Stable: of equal costs the earlier candidate stays first.
+        std::stable_sort(archive.begin(), archive.end(),
+                         [](const auto& a, const auto& b) { return a.first < b.first; });
+        if (archive.size() > kArchive) archive.pop_back();
       }
     }
     std::vector<double> sorted = costs;
@@ -484,6 +511,20 @@ TuningResult Tune(const Parameters& model, const ControllerConfig& start_in,
   } else {
     result.best = start_in;
     result.best_cost = result.start_cost;
+  }
+  if (options.robustness_check) {
+    std::vector<ControllerConfig> ranked;
+    for (const auto& [c, z] : archive) ranked.push_back(ConfigFromDecision(start_in, options.bounds, z));
+    int chosen = -1;
+    result.robustness_check =
+        GuardAgainstRegressions(model, start_in, ranked, scenarios, plants, options, &chosen);
+    if (chosen < 0) {
+      result.best = start_in;
+      result.best_cost = result.start_cost;
+    } else {
+      result.best = ranked[static_cast<size_t>(chosen)];
+      result.best_cost = archive[static_cast<size_t>(chosen)].first;
+    }
   }
   EvaluateTuningObjective(model, result.best, scenarios, plants, options, &result.best_metrics);
   result.improvement_percent =

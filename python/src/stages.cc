@@ -304,6 +304,7 @@ py::dict Tune(py::handle model, py::handle controller, py::handle scenarios, py:
   o.GetInt("seed", &a.seed);
   o.GetInt("robust", &a.robust);
   o.Get("robust_stat", &a.robust_stat);
+  o.Get("nominal", &a.nominal);
   o.Get("report_from", &a.report_from);
   o.Get("cost", &a.cost);
   o.Get("effort_weight", &a.effort_weight);
@@ -343,7 +344,7 @@ void BindStages(py::module_& m) {
           return Tune(model, controller, scenarios, kw);
         }, py::arg("model"), py::arg("controller"), py::arg("scenarios"),
         "`trms tune` (apps/stages.h RunTune): the dict of its TUNE.json (--report). Options "
-        "are its flags: budget, time_limit, threads, seed, robust, robust_stat, report_from, "
+        "are its flags: budget, time_limit, threads, seed, robust, robust_stat, nominal, report_from, "
         "cost, effort_weight, population, sigma0, restarts, q_min, q_max, r_min, r_max, "
         "mu_range, gamma_range, out (the tuned controller file; default: a temporary one), "
         "report, plots, quiet (True).");

@@ -63,6 +63,21 @@ nlohmann::json TuningResultToJson(const TuningResult& r) {
   j["failed_evaluations"] = {
       {"count", r.failed_evaluations},
       {"share", static_cast<double>(r.failed_evaluations) / static_cast<double>(searched)}};
+  // The guard (robust-by-default tuning): the search's best against the start
+  // on the nominal and perturbed plants x every tuning scenario.
+  if (r.robustness_check.performed) {
+    const RobustnessCheck& c = r.robustness_check;
+    nlohmann::json reg = nlohmann::json::array();
+    for (const PlantScenarioOutcome& o : c.regressions) {
+      reg.push_back({{"plant", o.plant}, {"scenario", o.scenario}, {"failure", o.failure}});
+    }
+    j["robustness_check"] = {{"plants", c.plants},
+                             {"start_failures", c.start_failures},
+                             {"best_regressions", reg},
+                             {"candidates_checked", c.candidates_checked},
+                             {"returned", c.returned},
+                             {"returned_rank", c.returned_rank}};
+  }
   nlohmann::json gens = nlohmann::json::array();
   for (size_t i = 0; i < r.history.size(); ++i) {
     const auto& g = r.history[i];

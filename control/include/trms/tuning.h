@@ -26,7 +26,10 @@
 // costs kFailurePenalty (2 - t_fail / T): finite, above any regular cost
 // (regular costs are capped below 1e6), and worse the earlier it fails.
 // Robust tuning averages (or takes the worst of) J over K plants drawn from an
-// identification report (plant_sampler.h).
+// identification report (plant_sampler.h) or of the ±15 % corner family
+// (robust_tuning.h), with the nominal plant among them when include_nominal;
+// a candidate failing on any plant is a failure (the worst of its failure
+// costs), so failed_evaluations counts it.
 #pragma once
 
 #include <functional>
@@ -49,6 +52,8 @@ constexpr double kFailurePenalty = 1e6;
 // Q, R, mu, gamma, kept at 10 for the 14 of today's vector (his formula gives
 // 11) so a budget stays a whole number of the same generations.
 constexpr int kDefaultTuningPopulation = 10;
+// `trms tune`'s perturbed plants without --nominal (robust_tuning.h).
+constexpr int kDefaultRobustPlants = 2;
 
 struct TuningBounds {
   // log10 bounds of the Q and R diagonals; NaN: start's value -/+ 3 decades.
@@ -84,6 +89,10 @@ void LoadTuningBounds(const std::string& controller_path, TuningBounds* bounds);
 
 enum class TrackingCost { kIse, kIae };
 enum class RobustStatistic { kMean, kWorst };
+// Where the `robust` perturbed plants come from: seeded draws from
+// `distribution` (an identification report's covariance), or the
+// deterministic ±`family_spread` corner family (robust_tuning.h).
+enum class PlantFamily { kDistribution, kCorners };
 
 struct TuningOptions {
   TuningBounds bounds;
@@ -103,7 +112,15 @@ struct TuningOptions {
   int restarts = 0;
   int robust = 0;                 // K plants; 0: the nominal plant only
   RobustStatistic robust_statistic = RobustStatistic::kMean;
-  std::optional<PlantDistribution> distribution;  // required when robust > 0
+  std::optional<PlantDistribution> distribution;  // required when robust > 0 with kDistribution
+  PlantFamily family = PlantFamily::kDistribution;
+  double family_spread = 0.15;    // kCorners: the constants' factors 1 -/+ spread
+  // Robust by default (`trms tune` without --nominal sets both): the nominal
+  // plant is scored too, next to the `robust` perturbed ones, and after the
+  // search the guard (robust_tuning.h) checks the tuned controller against
+  // the start on them. The library's defaults (false) are `--nominal`.
+  bool include_nominal = false;
+  bool robustness_check = false;
   ClosedLoopOptions closed_loop;
   bool IsValid(std::string* why) const;
 };
@@ -137,6 +154,29 @@ double EvaluateTuningObjective(const Parameters& model, const ControllerConfig& 
 // options.distribution; none otherwise (each scenario's own plant, else the
 // model).
 std::vector<Parameters> TuningPlants(const TuningOptions& options);
+// The same for either family (kCorners perturbs `model`).
+std::vector<Parameters> TuningPlants(const TuningOptions& options, const Parameters& model);
+
+// One (plant, scenario) run of a controller: did the closed loop succeed?
+struct PlantScenarioOutcome {
+  std::string plant, scenario;
+  bool ok = false;
+  std::string failure;
+};
+
+// The guard's verdict (TUNE.json `robustness_check`).
+struct RobustnessCheck {
+  bool performed = false;
+  std::vector<std::string> plants;                // "nominal" first
+  int start_failures = 0;                         // (plant, scenario) pairs the start fails
+  std::vector<PlantScenarioOutcome> regressions;  // of the search's best, where the start succeeds
+  int candidates_checked = 0;                     // the best one included
+  // "best": the search's best passed; "candidate": the best failed and the
+  // `returned_rank`-th best (0-based) that does not was returned; "start":
+  // none of the candidates checked passed, the start is returned.
+  std::string returned = "best";
+  int returned_rank = 0;
+};
 
 struct TuningProgress {
   int64_t generation = 0, evaluations = 0;
@@ -161,6 +201,7 @@ struct TuningResult {
   int64_t failed_evaluations = 0;
   std::vector<int> failed_per_generation;
   std::vector<ScenarioCost> start_metrics, best_metrics;
+  RobustnessCheck robustness_check;  // performed only when options.robustness_check
 };
 
 TuningResult Tune(const Parameters& model, const ControllerConfig& start,
