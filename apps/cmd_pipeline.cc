@@ -210,12 +210,17 @@ int RunPipeline(const PipelineArgs& a) {
   ta.budget = a.budget;
   ta.seed = a.seed;
   ta.threads = nthreads;
+  // Robust by default, but no perturbed plants here: the five tuning
+  // scenarios already hold a 15 % plant (mismatch15), noise and a start from
+  // rest, and K corners would triple the tune's time (README's main job); the
+  // robustness check still guards every tuning scenario.
+  ta.robust = 0;
   ta.out = out + "/tune/tuned.yaml";
   ta.report = out + "/tune/report.json";
   if (!a.no_plots) ta.plots = out + "/tune";
   cmd = "trms tune --model " + Quote(ta.model) + " --controller " + Quote(ta.controller);
   for (const auto& s : ta.scenarios) cmd += " --scenario " + Quote(s);
-  cmd += " --budget " + std::to_string(ta.budget) + " --seed " + std::to_string(ta.seed) + threads +
+  cmd += " --budget " + std::to_string(ta.budget) + " --robust 0 --seed " + std::to_string(ta.seed) + threads +
          " --out " + Quote(ta.out) + " --report " + Quote(ta.report) +
          (ta.plots.empty() ? "" : " --plots " + Quote(ta.plots));
   TuningResult tur;

@@ -66,6 +66,41 @@ TEST(TuneCli, ReportProgressAndAControllerValidateAccepts) {
   EXPECT_NE(v.exit_code, 2) << v.err;
 }
 
+// Robust by default: TUNE.json's robustness_check over the nominal plant and
+// the two +-15 % corners; --nominal is the search on the nominal plant only,
+// without the check (and its own, cheaper, result).
+TEST(TuneCli, RobustByDefaultNominalOnRequest) {
+  TempDir dir;
+  const std::string sc = dir.Write("short.yaml", kShort);
+  const auto r = RunTrms(Tune(sc, dir.File("r.yaml"),
+                              "--budget 10 --seed 2 --quiet --report " + dir.File("r.json")),
+                         dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("robustness check on 3 plants (nominal + 2 perturbed) x 1 scenarios"));
+  const nlohmann::json j = nlohmann::json::parse(Slurp(dir.File("r.json")));
+  ASSERT_TRUE(j.contains("robustness_check")) << j.dump(1);
+  EXPECT_EQ(j["robustness_check"]["plants"],
+            nlohmann::json({"nominal", "harder15", "softer15"}));
+  EXPECT_EQ(j["robustness_check"]["start_failures"].get<int>(), 0);
+  EXPECT_TRUE(j["robustness_check"]["best_regressions"].empty());
+  const auto n = RunTrms(Tune(sc, dir.File("n.yaml"),
+                              "--budget 10 --seed 2 --quiet --nominal --report " + dir.File("n.json")),
+                         dir);
+  ASSERT_EQ(n.exit_code, 0) << n.err;
+  const nlohmann::json k = nlohmann::json::parse(Slurp(dir.File("n.json")));
+  EXPECT_FALSE(k.contains("robustness_check"));
+  EXPECT_NE(k["start_cost"].get<double>(), j["start_cost"].get<double>());  // scored otherwise
+  // --robust K sets the corner count.
+  const auto c = RunTrms(Tune(sc, dir.File("c.yaml"), "--budget 10 --seed 2 --quiet --robust 3"), dir);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_THAT(c.out, HasSubstr("on 4 plants (nominal + 3 perturbed)"));
+  // --nominal --robust K without a report: the old error, naming the flag.
+  const auto e = RunTrms(Tune(sc, dir.File("e.yaml"), "--budget 10 --nominal --robust 2"), dir);
+  EXPECT_EQ(e.exit_code, 2);
+  EXPECT_THAT(e.err, HasSubstr("--report-from"));
+  EXPECT_FALSE(fs::exists(dir.File("e.yaml")));
+}
+
 TEST(TuneCli, SameSeedSameTunedFileForOneAndTwoThreads) {
   TempDir dir;
   const std::string sc = dir.Write("short.yaml", kShort);
@@ -114,7 +149,7 @@ TEST(TuneCli, BadInputIsAClearErrorAndWritesNothing) {
       {Tune(sc, dir.File("o5.yaml"), "--gamma-range 3,2"), "gamma"},
       {Tune(sc, dir.File("o6.yaml"), "--q-min 1,1,1,1,1,1 --q-max 0.1,1,1,1,1,1"), "Q[0]"},
       {Tune(sc, dir.File("o7.yaml"), "--q-min 1,2"), "--q-min"},
-      {Tune(sc, dir.File("o8.yaml"), "--robust 3"), "--report-from"},
+      {Tune(sc, dir.File("o8.yaml"), "--nominal --robust 3"), "--report-from"},  // no corners then
       {Tune(sc, dir.File("o9.yaml"), "--cost ise2"), "--cost"},
       {Tune(dir.File("missing.yaml"), dir.File("o10.yaml"), ""), "missing.yaml"},
       {Tune(empty, dir.File("o11.yaml"), ""), "empty.yaml"},
