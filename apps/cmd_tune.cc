@@ -72,7 +72,7 @@ int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r, std::ostream& out
     return kExitFailed;
   }
   const RobustnessCheck& rc = r.robustness_check;
-  if (rc.performed && rc.returned != "best") {
+  if (rc.performed && !rc.regressions.empty()) {
     std::fprintf(stderr,
                  "trms tune: robustness check: the search's best fails where the start succeeds "
                  "(%zu of %zu plant x scenario runs, e.g. %s on %s: %s); returning %s\n",
@@ -118,9 +118,11 @@ int WriteTuneOutputs(const TuneArgs& a, const TuningResult& r, std::ostream& out
   if (rc.performed) {
     Print(out, "  robustness check on %zu plants (nominal + %zu perturbed) x %zu scenarios: %s\n",
           rc.plants.size(), rc.plants.size() - 1, r.start_metrics.size(),
-          rc.returned == "best" ? "the best candidate fails nowhere the start succeeds"
-          : rc.returned == "start" ? "returned the start"
-                                   : "returned a candidate that passes");
+          rc.returned == "best"       ? "the best candidate fails nowhere the start succeeds"
+          : rc.candidates_checked == 0 ? "no candidate beat the start"
+          : rc.returned == "start"     ? "every candidate checked fails where the start succeeds: "
+                                         "returned the start"
+                                       : "returned a candidate that passes");
   }
   Print(out, "  tuned controller: %s%s%s\n", a.out.c_str(),
               a.report.empty() ? "" : ", report: ", a.report.c_str());
