@@ -63,6 +63,7 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"excitation", "--excitation"},
       {"fix", "--fix"},
       {"free", "--free"},
+      {"init", "--init"},
       {"linear_solver", "--linear-solver"},
       {"logs", "--log"},
       {"loss", "--loss"},

@@ -120,6 +120,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
   }
+  o.init = ParseInitKind(a.init);
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
   o.x0_window_seconds = a.x0_window;
@@ -202,7 +203,9 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   if (!a.report.empty()) {
     WriteFileAtomically(a.report, IdentifyReportJson(result, o, train, validate, ctx));
   }
-  std::vector<std::string> header = {"Fitted by trms identify from " + a.params + " and the logs:"};
+  std::vector<std::string> header = {"Fitted by trms identify from " + a.params +
+                                     (result.init == InitKind::kAuto ? " (--init auto)" : "") +
+                                     " and the logs:"};
   for (const std::string& p : a.logs) header.push_back("  " + p);
   if (!result.fit.unidentifiable.empty()) {
     std::string names;
@@ -216,7 +219,10 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     for (int i : result.auto_fixed) {
       names += std::string(names.empty() ? "" : ", ") + ParameterTable()[i].name;
     }
-    header.push_back("Held at their INIT value by --auto-fix: " + names);
+    header.push_back(std::string(result.init == InitKind::kAuto
+                                     ? "Held at the --init auto start by --auto-fix: "
+                                     : "Held at their INIT value by --auto-fix: ") +
+                     names);
   }
   if (!a.report.empty()) header.push_back("Standard errors and validation: " + a.report);
   SaveParameters(a.out, result.fit.estimate, header);
@@ -275,6 +281,11 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "noise weight sqrt(SIGMA^2 + STEP^2/12) with --noise, else max(estimate, STEP/sqrt(12))");
   sub->add_option("--channels", args->channels,
                   "State channels used in the fit (default: every channel a log has)");
+  sub->add_option("--init", args->init,
+                  "Start of the free constants: params (the --params file's values) or auto "
+                  "(computed from the logs by equation error; needs omega_m, omega_t in every "
+                  "log; fixed constants, bounds and the model structure still come from --params)")
+      ->capture_default_str();
   sub->add_flag("--auto-fix", args->auto_fix,
                 "Fix the parameters the data cannot determine at their INIT value and fit again");
   sub->add_option("--auto-fix-rounds", args->auto_fix_rounds, "Maximum --auto-fix rounds")

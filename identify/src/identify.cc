@@ -21,9 +21,18 @@ bool IdentifyOptions::IsValid(std::string* why) const {
   if (!(x0_window_seconds > 0 && std::isfinite(x0_window_seconds)))
     return fail("x0 window must be > 0 s");
   if (!residual.IsValid(why)) return false;
+  if (!init_options.IsValid(why)) return false;
   if (!(prediction_horizon_seconds > 0 && std::isfinite(prediction_horizon_seconds)))
     return fail("`prediction_horizon` must be > 0 s");
   return simulator.IsValid(why);
+}
+
+const char* InitKindName(InitKind k) { return k == InitKind::kAuto ? "auto" : "params"; }
+
+InitKind ParseInitKind(const std::string& name) {
+  if (name == "params") return InitKind::kParams;
+  if (name == "auto") return InitKind::kAuto;
+  throw InputError("`init`: unknown value '" + name + "' (expected auto or params)");
 }
 
 namespace {
@@ -73,8 +82,19 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
 
   IdentifyResult out;
   out.initial = start;
+  out.init = options.init;
+  // --init auto: the start of the free constants from the logs (the fixed
+  // ones, bounds and structure from the file); --auto-fix holds a parameter
+  // at this start.
+  Parameters anchor = start;
+  if (options.init == InitKind::kAuto) {
+    InitialEstimateOptions io = options.init_options;
+    io.num_threads = options.fit.num_threads;
+    out.init_estimate = EstimateInitialParameters(fit_logs, start, spec, io);
+    anchor = out.init_estimate.start;
+  }
   ParameterSpec round_spec = spec;
-  Parameters round_start = start;
+  Parameters round_start = anchor;
   for (int round = 0;; ++round) {
     out.fit = FitParameters(fit_logs, round_start, round_spec, options.fit);
     FitRound fr;
@@ -98,7 +118,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     round_start = out.fit.estimate;
     for (int i : fr.fixed_after) {
       round_spec.free[i] = false;
-      round_start[i] = start[i];
+      round_start[i] = anchor[i];
       out.auto_fixed.push_back(i);
     }
   }
@@ -107,7 +127,9 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     std::string names;
     for (int i : out.auto_fixed) names += std::string(names.empty() ? "" : ", ") + ParameterTable()[i].name;
     out.warnings.push_back("`auto_fix` held " + names +
-                           " at the INIT value: the other estimates and their standard errors are "
+                           (options.init == InitKind::kAuto ? " at the start computed by `init` auto"
+                                                            : " at the INIT value") +
+                           ": the other estimates and their standard errors are "
                            "conditional on that value (biased if it is wrong)");
   }
   if (!out.fit.ok()) {

@@ -69,7 +69,8 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     from the starting parameters (Params or a path), with held-out logs
     `validate`. Options are the CLI's flags: free, fix, bound, segment,
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
-    channels, auto_fix, auto_fix_rounds, identifiability_threshold, x0_window,
+    channels, init ("params" or "auto"), auto_fix, auto_fix_rounds,
+    identifiability_threshold, x0_window,
     out (FIT.yaml; default: a temporary file), report, plots, quiet (True)."""
     r = _trms._identify(logs, params, list(validate) if not isinstance(validate, str)
                         else [validate], dict(options))

@@ -158,7 +158,26 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
                   {"x0_window_seconds", options.x0_window_seconds},
-                  {"prediction_horizon_seconds", options.prediction_horizon_seconds}};
+                  {"prediction_horizon_seconds", options.prediction_horizon_seconds},
+                  {"init", InitKindName(options.init)}};
+  // Where the fit started: the parameter file, or the start computed from
+  // the logs (--init auto, initial_estimate.h).
+  j["init"] = InitKindName(r.init);
+  if (r.init == InitKind::kAuto) {
+    const InitialEstimate& ie = r.init_estimate;
+    json start = json::object();
+    for (int i : ie.estimated) start[ParameterTable()[i].name] = Num(ie.start[i]);
+    for (int i : ie.kept) start[ParameterTable()[i].name] = Num(ie.start[i]);
+    json rms = json::object();
+    static const char* const kRows[4] = {"pitch", "yaw", "main_rotor", "tail_rotor"};
+    for (int k = 0; k < 4; ++k) rms[kRows[k]] = Num(ie.equation_rms[k]);
+    j["init_estimate"] = {{"start", start},
+                          {"kept_from_params", Names(ie.kept)},
+                          {"equation_rms", rms},
+                          {"samples", ie.num_samples},
+                          {"iterations", ie.iterations},
+                          {"seconds", Num(ie.seconds)}};
+  }
 
   // Parameters.
   json params = json::object();
@@ -172,6 +191,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
     json p;
     p["estimate"] = Num(fit.estimate[i]);
     p["initial"] = Num(r.initial[i]);
+    if (r.init == InitKind::kAuto) p["auto_start"] = Num(r.init_estimate.start[i]);
     p["unit"] = info.unit;
     p["free"] = free;
     p["lower"] = Num(fit.spec.lower[i]);

@@ -8,6 +8,8 @@
 // Counters: iterations (Levenberg-Marquardt), fit_pct_min (the worst fit %
 // over both logs' outputs alpha_v, alpha_h), solve_s / analysis_s /
 // covariance_s (the parts), unidentifiable (count).
+// BM_IdentifyAuto2x60s: the same fit started from --init auto (the
+// equation-error start, counter init_s, plus the fit); target <= 10 s.
 // BM_Identify2x60s_1thread is the same fit on one thread: the baseline of the
 // threading gain, measured in the same run.
 #include <algorithm>
@@ -23,12 +25,13 @@ using namespace trms;
 
 std::string Source(const std::string& rel) { return std::string(TRMS_SOURCE_DIR) + "/" + rel; }
 
-void RunIdentify(benchmark::State& state, int threads) {
+void RunIdentify(benchmark::State& state, int threads, InitKind init = InitKind::kParams) {
   const std::vector<IdentifyLog> train = {
       {"train_multisine.csv", ReadLog(Source("data/logs/train_multisine.csv"))},
       {"train_prbs.csv", ReadLog(Source("data/logs/train_prbs.csv"))}};
   IdentifyOptions o;
   o.fit.num_threads = threads;
+  o.init = init;
   IdentifyResult r;
   for (auto _ : state) {
     r = Identify(train, {}, NominalParameters(), ParameterSpec::Default(), o);
@@ -50,10 +53,19 @@ void RunIdentify(benchmark::State& state, int threads) {
   state.counters["analysis_s"] = r.fit.solver.analysis_seconds;
   state.counters["covariance_s"] = r.fit.solver.covariance_seconds;
   state.counters["unidentifiable"] = static_cast<double>(r.fit.unidentifiable.size());
+  if (init == InitKind::kAuto) state.counters["init_s"] = r.init_estimate.seconds;
 }
 
 void BM_Identify2x60s(benchmark::State& state) { RunIdentify(state, 2); }
 BENCHMARK(BM_Identify2x60s)->Iterations(1)->Repetitions(3)->Unit(benchmark::kSecond)->UseRealTime();
+
+// The same logs from the start computed by --init auto (init + fit).
+void BM_IdentifyAuto2x60s(benchmark::State& state) { RunIdentify(state, 2, InitKind::kAuto); }
+BENCHMARK(BM_IdentifyAuto2x60s)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 void BM_Identify2x60s_1thread(benchmark::State& state) { RunIdentify(state, 1); }
 BENCHMARK(BM_Identify2x60s_1thread)

@@ -20,6 +20,14 @@
 
 namespace trms::testing {
 
+// A rig whose voltage logs come from trms's own model with the actuator.
+inline Parameters WithActuator(Parameters p, double kum, double kut) {
+  p.structure.input = InputKind::kVoltage;
+  p.kum = kum;
+  p.kut = kut;
+  return p;
+}
+
 // The example rig with a gravity moment that makes the hover at a pitch of
 // 0.6 rad open-loop unstable (b1 sin > b2 cos there).
 inline Parameters UnstableRig() {
@@ -40,15 +48,20 @@ inline Log ClosedLoopLog(const Parameters& p, ExcitationType type, uint64_t seed
   const Linearization lin = Linearize(p, eq.x, eq.u);
   Eigen::MatrixXd Q = Eigen::MatrixXd::Zero(kNx, kNx);
   Q.diagonal() << 1, 0.01, 0.1, 0.001, 1e-6, 1e-6;
-  const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(kNu, kNu) * 100;
+  // A voltage-input rig: the same physical loop (R and the dither in volts).
+  const bool volts = p.structure.input == InputKind::kVoltage;
+  const double gain[kNu] = {volts ? p.kum : 1.0, volts ? p.kut : 1.0};
+  Eigen::MatrixXd R = Eigen::MatrixXd::Identity(kNu, kNu) * 100;
+  R(0, 0) *= gain[0] * gain[0];
+  R(1, 1) *= gain[1] * gain[1];
   const CareResult care = SolveCare(lin.A, lin.B, Q, R);
   EXPECT_EQ(care.status, CareStatus::kSuccess) << care.message;
-  ExcitationOptions eo;
+  ExcitationOptions eo = DefaultExcitation(p);
   eo.type = type;
   eo.duration = duration;
   eo.seed = seed;
-  eo.amplitude_m = 0.006;
-  eo.amplitude_t = 0.006;
+  eo.amplitude_m = 0.006 / gain[0];
+  eo.amplitude_t = 0.006 / gain[1];
   const InputSequence dither = MakeExcitation(eq.u, eo);
   for (int j = 0; j < kNu; ++j) {
     EXPECT_LT(std::abs(eq.u(j)), 0.7 * eo.u_max[j]) << "the hover input leaves no room to control";
@@ -62,6 +75,7 @@ inline Log ClosedLoopLog(const Parameters& p, ExcitationType type, uint64_t seed
   std::normal_distribution<double> normal(0, 1);
   Log log;
   log.source = "closed_loop_" + std::to_string(seed);
+  log.input = p.structure.input;
   log.measured = ParseStateColumns(columns);
   const size_t n = dither.t.size();
   for (size_t k = 0; k < n; ++k) {

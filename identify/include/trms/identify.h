@@ -19,6 +19,10 @@
 //    k-step prediction only: with an open-loop-unstable beam logged in closed
 //    loop a free run diverges even for the true model. Neither makes the
 //    identification fail.
+//  * --init auto (initial_estimate.h): the start of every free constant is
+//    computed from the training logs (equation error), the fit starts there;
+//    --auto-fix then holds a parameter at that computed start. --init params
+//    (the default): the parameter file's values are the start.
 //  * Residual tests (residual_analysis.h) on every training log, of the
 //    output errors y - y_hat of the converged fit (the fitted segments, the
 //    output-error residuals the fit minimised): missed_channels lists the
@@ -29,6 +33,7 @@
 #include <vector>
 
 #include "trms/fit.h"
+#include "trms/initial_estimate.h"
 #include "trms/residual_analysis.h"
 #include "trms/validation.h"
 
@@ -46,8 +51,15 @@ inline SimulatorOptions ValidationSimulatorOptions() {
   return s;
 }
 
+// Where the fit starts: the parameter file (INIT.yaml), or the logs.
+enum class InitKind { kParams, kAuto };
+const char* InitKindName(InitKind k);     // "params", "auto"
+InitKind ParseInitKind(const std::string& name);  // throws InputError naming `init`
+
 struct IdentifyOptions {
   FitOptions fit;
+  InitKind init = InitKind::kParams;
+  InitialEstimateOptions init_options;  // --init auto
   bool auto_fix = false;
   int max_auto_fix_rounds = 3;
   double x0_window_seconds = 2.0;  // held-out logs: x0 fitted on this first part [s]
@@ -77,6 +89,8 @@ struct IdentifyResult {
   bool ok = false;         // converged and valid (a diverged free run is reported, not a failure)
   std::string message;     // why not ok
   Parameters initial;      // the user's start (INIT.yaml)
+  InitKind init = InitKind::kParams;
+  InitialEstimate init_estimate;  // --init auto: the start computed from the logs
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
   std::vector<int> auto_fixed;  // parameters fixed by --auto-fix (at their start value)
