@@ -69,10 +69,10 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     from the starting parameters (Params or a path), with held-out logs
     `validate`. Options are the CLI's flags: free, fix, bound, segment,
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
-    channels, auto_fix, auto_fix_rounds, identifiability_threshold, x0_window,
-    map (the columns of .mat logs, as --map), out (FIT.yaml; default: a
-    temporary file), report, plots, quiet (True). A log may be a CSV or a
-    MATLAB .mat file."""
+    channels, init ("params" or "auto"), auto_fix, auto_fix_rounds,
+    identifiability_threshold, x0_window, map (the columns of .mat logs, as
+    --map), out (FIT.yaml; default: a temporary file), report, plots, quiet
+    (True). A log may be a CSV or a MATLAB .mat file."""
     r = _trms._identify(logs, params, list(validate) if not isinstance(validate, str)
                         else [validate], dict(options))
     return IdentifyResult(**r)
