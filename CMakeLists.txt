@@ -34,6 +34,7 @@ endif()
 
 include(cmake/TrmsDependencies.cmake)
 include(cmake/TrmsWarnings.cmake)
+include(cmake/TrmsPch.cmake)
 
 add_subdirectory(core)
 add_subdirectory(identify)

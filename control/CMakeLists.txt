@@ -6,6 +6,7 @@ target_include_directories(trms_control PUBLIC
 target_link_libraries(trms_control
   PUBLIC trms_identify Eigen3::Eigen
   PRIVATE trms_core_internal ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json Threads::Threads LAPACK::LAPACK trms_warnings)
+trms_precompile(trms_control Eigen/Dense)
 if(MPI_CXX_FOUND)
   target_link_libraries(trms_control PUBLIC MPI::MPI_CXX)
   target_compile_definitions(trms_control PUBLIC TRMS_HAVE_MPI=1)

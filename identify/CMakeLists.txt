@@ -8,3 +8,4 @@ target_link_libraries(trms_identify
   PRIVATE trms_core_internal ${TRMS_YAML_TARGET} nlohmann_json::nlohmann_json
           SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           Threads::Threads PkgConfig::MATIO trms_warnings)
+trms_precompile(trms_identify Eigen/Dense ceres/jet.h)

@@ -9,6 +9,7 @@ pybind11_add_module(_trms NO_EXTRAS
 target_include_directories(_trms PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(_trms PRIVATE trms_cli trms_report trms_control trms_identify
   nlohmann_json::nlohmann_json trms_warnings)
+trms_precompile(_trms pybind11/pybind11.h pybind11/numpy.h Eigen/Dense nlohmann/json.hpp)
 set_target_properties(_trms PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${TRMS_PYTHON_DIR})
 # The pure-Python part, copied next to the extension (configure_file re-runs
 # when it changes).

@@ -28,6 +28,7 @@ if(TRMS_BUILD_TESTS)
         target_compile_definitions(trms_${unit}_tests PRIVATE TRMS_SANITIZED_TESTS=1)
       endif()
       add_dependencies(trms_${unit}_tests trms)
+      trms_precompile(trms_${unit}_tests gtest/gtest.h Eigen/Dense nlohmann/json.hpp)
       gtest_discover_tests(trms_${unit}_tests DISCOVERY_TIMEOUT 60
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR} PROPERTIES TIMEOUT ${_timeout})
     endif()
@@ -49,6 +50,7 @@ if(TRMS_BUILD_BENCHMARKS)
   target_link_libraries(trms_bench PRIVATE trms_control trms_identify benchmark::benchmark
     benchmark::benchmark_main trms_warnings)
   target_compile_definitions(trms_bench PRIVATE TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}")
+  trms_precompile(trms_bench benchmark/benchmark.h Eigen/Dense)
 endif()
 
 # find_package(trms) from another project: install this build into a private
