@@ -5,11 +5,14 @@
 # Usage: bash scripts/sanitize.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT=$PWD
 BUILD=${TRMS_SAN_BUILD_DIR:-build-san}
 CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
-  -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF -DTRMS_PYTHON=OFF >/dev/null
+  -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF -DTRMS_PYTHON=OFF -DTRMS_PCH=OFF >/dev/null
 cmake --build "$BUILD" -j "${TRMS_JOBS:-$(nproc)}"
 cd "$BUILD"
 # detect_leaks: the suite runs the CLI as child processes too; leaks fail the run.
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+# tests/sanitizer/lsan.supp: third-party (libhdf5, libmatio) leaks only.
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+LSAN_OPTIONS=suppressions="$ROOT/tests/sanitizer/lsan.supp" UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --output-on-failure -j "${TRMS_JOBS:-$(nproc)}" --timeout 900
