@@ -348,9 +348,13 @@ TEST(Bounds, TuneEtaOfAHugeBudgetDoesNotOverflow) {
   const std::string a = dir.Write("a.yaml", Scenario("a", 6, 2));
   // An ETA of ~1e16 s (it printed "-35791394:-8"); stopped after 3 s (IPOP
   // restarts keep it running past the first stagnation, ~2 s here).
+  // --nominal: one plant per candidate, so that even the sanitizer build
+  // prints its first progress line within the 3 s (the robust default
+  // scores three plants: it printed none there).
   const auto r = RunTrms("--version >/dev/null; timeout -s TERM 3 " + std::string(TRMS_BINARY) +
                              " tune --model " + kModel + " --controller " + kController +
-                             " --scenario " + a + " --budget 9000000000000000000 --restarts 100 --out " +
+                             " --scenario " + a +
+                             " --nominal --budget 9000000000000000000 --restarts 100 --out " +
                              dir.File("t.yaml"),
                          dir);
   EXPECT_THAT(r.err, HasSubstr("ETA --:--"));
