@@ -65,6 +65,7 @@ namespace fs = std::filesystem;
 struct PipelineArgs {
   std::string logs = "data/logs", params = "data/params/table1.yaml",
               controller = "data/controllers/default.yaml", scenarios = "data/scenarios", out;
+  std::string estimator;  // controller file whose `estimator` runs on measured scenarios
   std::string train_glob = "train_*.csv", validate_glob = "validate_*.csv";
   // Tuned on five of the six shipped scenarios; fast_reference stays unseen,
   // the check that the tuning generalises. Tuning on fig4+fig5 alone gave a
@@ -141,6 +142,7 @@ std::string Num(double v, int prec = 4) {
 const ControllerValidation* FindRun(const ScenarioValidation& sv, const std::string& name) {
   if (sv.baseline.run.controller == name) return &sv.baseline;
   if (sv.tested.run.controller == name) return &sv.tested;
+  if (sv.full_state.run.controller == name) return &sv.full_state;
   return nullptr;
 }
 
@@ -172,6 +174,7 @@ int RunPipeline(const PipelineArgs& a) {
   plan.Input("--controller", a.controller);
   plan.Input("--logs", a.logs);
   plan.Input("--scenarios", a.scenarios);
+  plan.Input("--estimator", a.estimator);
   plan.WholeFolder("--out", a.out);
   plan.Check();
   OutputFolder folder("--out", a.out, "pipeline", "summary.md");
@@ -235,6 +238,7 @@ int RunPipeline(const PipelineArgs& a) {
   va_args.model = ia.out;
   va_args.controller = ta.out;
   va_args.baseline = a.controller;
+  va_args.estimator = a.estimator;
   va_args.scenarios = scenario_files;
   if (a.monte_carlo > 0) {
     va_args.monte_carlo = a.monte_carlo;
@@ -245,7 +249,8 @@ int RunPipeline(const PipelineArgs& a) {
   va_args.out = out + "/validate";
   va_args.no_plots = a.no_plots;
   cmd = "trms validate --model " + Quote(va_args.model) + " --controller " +
-        Quote(va_args.controller) + " --baseline " + Quote(va_args.baseline);
+        Quote(va_args.controller) + " --baseline " + Quote(va_args.baseline) +
+        (a.estimator.empty() ? "" : " --estimator " + Quote(a.estimator));
   for (const auto& s : va_args.scenarios) cmd += " --scenario " + Quote(s);
   if (va_args.monte_carlo > 0) {
     cmd += " --monte-carlo " + std::to_string(va_args.monte_carlo) + " --report-from " +
@@ -358,6 +363,28 @@ int RunPipeline(const PipelineArgs& a) {
                   rmse("lqr_hover", "alpha_h").c_str(), sv->passed ? "pass" : "FAIL");
     screen << line;
   }
+  // Scenarios that measure only some channels: with which state the tuned
+  // controller ran there, and what the estimator costs against the full state.
+  for (const auto& [name, sv] : by_name) {
+    if (!sv->scenario.measurement.enabled) continue;
+    const ControllerValidation* fs_run = FindRun(*sv, "rh_lqr_full_state");
+    if (fs_run && fs_run->run.status == ClosedLoopStatus::kSuccess) {
+      const std::string fv = Num(*MetricValue(fs_run->run, "rmse_after_transient", "alpha_v"));
+      const std::string fh = Num(*MetricValue(fs_run->run, "rmse_after_transient", "alpha_h"));
+      md << "\n`" << name << "` measures only some channels: the tuned controller ran the estimator of `"
+         << a.estimator << "` (--estimator); the same controller on the full state: " << fv << " / "
+         << fh << " rad.\n";
+      screen << "    " << name << ": with the estimator of " << a.estimator << "; full state " << fv
+             << " / " << fh << "\n";
+    } else if (fs_run) {
+      md << "\n`" << name << "`: the tuned controller ran the estimator of `" << a.estimator
+         << "`; its full-state run: " << ClosedLoopStatusName(fs_run->run.status) << ".\n";
+    } else {
+      md << "\n`" << name << "` measures only some channels, but the tuned controller has no "
+            "estimator and ran on the full state (its row equals a full-state run): give "
+            "`--estimator` (e.g. data/controllers/encoders.yaml).\n";
+    }
+  }
   for (const auto& [name, sv] : by_name) {
     if (!a.no_plots) md << "\n![" << name << "](validate/" << name << "_tracking.png)\n";
   }
@@ -386,6 +413,10 @@ void RegisterPipeline(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--tune-on", a->tune_on, "Scenario names (in --scenarios) to tune on")
       ->capture_default_str();
+  sub->add_option("--estimator", a->estimator,
+                  "Controller file whose `estimator:` block the tuned controller runs on the "
+                  "scenarios with a `measurement` (e.g. data/controllers/encoders.yaml; default: "
+                  "none, those scenarios see the full state)");
   sub->add_option("--budget", a->budget, "Tuning budget (evaluations)")->capture_default_str();
   sub->add_option("--monte-carlo", a->monte_carlo,
                   "Plants drawn from the fit's uncertainty in the validation (0: none)")

@@ -70,6 +70,14 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
     opt.baseline = LoadControllerConfig(a.baseline);
     opt.baseline_source = a.baseline;
   }
+  if (!a.estimator.empty()) {
+    const ControllerConfig with = LoadControllerConfig(a.estimator);
+    if (!with.estimator.enabled()) {
+      throw InputError(a.estimator + ": --estimator: the file has no `estimator` (or `type: none`)");
+    }
+    opt.estimator = with.estimator;
+    opt.estimator_source = a.estimator;
+  }
   opt.monte_carlo = CheckCount("--monte-carlo", a.monte_carlo, kMaxMonteCarlo);
   if (!a.report_from.empty()) {
     opt.distribution = LoadPlantDistribution(a.report_from);
@@ -101,6 +109,7 @@ int RunValidate(const ValidateArgs& a, std::ostream& out, ValidationReport* resu
   plan.Input("--controller", a.controller);
   plan.Input("--plant", a.plant);
   plan.Input("--baseline", a.baseline);
+  plan.Input("--estimator", a.estimator);
   plan.Input("--report-from", a.report_from);
   plan.Input("--recorded", a.recorded);
   if (!a.map.empty() && a.map.find('=') == std::string::npos) plan.Input("--map", a.map);
@@ -202,6 +211,11 @@ void RegisterValidate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--baseline", a->baseline,
                   "Controller file whose delta, Q, R give the hover-LQR baseline (default: "
                   "--controller's; the input bounds are always --controller's)");
+  sub->add_option("--estimator", a->estimator,
+                  "Controller file whose `estimator:` block the controller runs on every scenario "
+                  "with a `measurement` (e.g. data/controllers/encoders.yaml): a full-state "
+                  "controller then sees only the measured channels, as on the rig; shown beside "
+                  "its full-state run (rh_lqr_full_state)");
   sub->add_option("--monte-carlo", a->monte_carlo,
                   "Number of plants drawn from --report-from's estimate and covariance")
       ->capture_default_str();

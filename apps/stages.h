@@ -53,6 +53,7 @@ struct TuneArgs {
 struct ValidateArgs {
   std::string model, controller, plant, report_from, out, baseline;
   std::string recorded, map;  // a log of the controller on the rig, its MAT mapping
+  std::string estimator;      // controller file whose `estimator` runs on measured scenarios
   std::vector<std::string> scenarios;
   int monte_carlo = 0;
   int threads = 0;

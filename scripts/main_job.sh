@@ -14,7 +14,8 @@ TRMS_TARGET=trms bash scripts/build.sh
 start=$(date +%s)
 set +e
 build/bin/trms pipeline --logs data/logs --params data/params/table1.yaml \
-  --controller data/controllers/default.yaml --scenarios data/scenarios --out "$OUT"
+  --controller data/controllers/default.yaml --estimator data/controllers/encoders.yaml \
+  --scenarios data/scenarios --out "$OUT"
 rc=$?
 set -e
 echo "== main job: pipeline exit code $rc, $(( $(date +%s) - start )) s; open $OUT/summary.md"

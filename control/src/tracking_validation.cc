@@ -195,8 +195,27 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   baseline.type = ControllerType::kLqrHover;
   baseline.u_min = config.u_min;
   baseline.u_max = config.u_max;
+  // The tested controller per scenario: with options.estimator on the
+  // scenarios that measure only some channels.
+  std::vector<ControllerConfig> tested(scenarios.size(), config);
+  if (options.estimator) {
+    ControllerConfig measured = config;
+    measured.estimator = *options.estimator;
+    std::string why;
+    if (!measured.IsValid(&why)) {
+      throw InputError("`estimator`" +
+                       (options.estimator_source.empty() ? "" : " (" + options.estimator_source + ")") +
+                       ": " + why);
+    }
+    for (size_t s = 0; s < scenarios.size(); ++s) {
+      if (scenarios[s].measurement.enabled) tested[s] = measured;
+    }
+  }
   // Controllers are built once here so a bad config fails before any run.
   MakeController(config, model);
+  for (size_t s = 0; s < scenarios.size(); ++s) {
+    if (scenarios[s].measurement.enabled) MakeController(tested[s], model);
+  }
   if (with_baseline) {
     try {
       MakeController(baseline, model);
@@ -212,8 +231,10 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   // The paper's algorithm beside a tested rh_lqr in another reference mode.
   const bool with_paper = config.type == ControllerType::kRhLqr &&
                           config.reference_mode != ReferenceMode::kPaper;
-  ControllerConfig paper = config;
-  paper.reference_mode = ReferenceMode::kPaper;
+  auto paper_of = [](ControllerConfig c) {
+    c.reference_mode = ReferenceMode::kPaper;
+    return c;
+  };
   // The full-state controller beside one with an estimator.
   ControllerConfig full_state = config;
   full_state.estimator = EstimatorConfig();
@@ -230,7 +251,7 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   for (size_t s = 0; s < scenarios.size(); ++s) {
     for (int c = 0; c < nc; ++c) jobs.push_back({s, -1, c});
     if (with_paper) jobs.push_back({s, -1, 2});
-    if (config.estimator.enabled() && scenarios[s].measurement.enabled) jobs.push_back({s, -1, 3});
+    if (tested[s].estimator.enabled() && scenarios[s].measurement.enabled) jobs.push_back({s, -1, 3});
     for (int i = 0; i < options.monte_carlo; ++i) {
       for (int c = 0; c < nc; ++c) jobs.push_back({s, i, c});
     }
@@ -261,10 +282,10 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                       : sc.PlantFrom(DrawPlant(*options.distribution, options.seed,
                                                static_cast<uint64_t>(job.plant))
                                          .params);
-    const ControllerConfig& cfg = job.controller == 0   ? config
-                                  : job.controller == 1 ? baseline
-                                  : job.controller == 2 ? paper
-                                                        : full_state;
+    const ControllerConfig cfg = job.controller == 0   ? tested[job.scenario]
+                                 : job.controller == 1 ? baseline
+                                 : job.controller == 2 ? paper_of(tested[job.scenario])
+                                                       : full_state;
     std::unique_ptr<Controller> ctrl = MakeController(cfg, model);
     ClosedLoopResult r = RunClosedLoop(sc, plant, *ctrl, options.closed_loop);
     if (job.controller == 2) r.controller = kPaperControllerName;

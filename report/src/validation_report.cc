@@ -91,6 +91,7 @@ nlohmann::json ValidationReportToJson(const ValidationReport& report) {
   j["controller_type"] = ControllerTypeName(report.config.type);
   j["baseline"] = report.options.baseline_source.empty() ? report.controller_source
                                                          : report.options.baseline_source;
+  if (!report.options.estimator_source.empty()) j["estimator"] = report.options.estimator_source;
   j["all_passed"] = report.all_passed;
   if (!report.baseline_failure.empty()) j["baseline_failure"] = report.baseline_failure;
   j["wall_time_s"] = report.wall_time_s;
@@ -210,6 +211,10 @@ std::vector<std::string> WriteValidationOutputs(const ValidationReport& report,
                            "paper` (the seed paper's static target; for comparison, not part of "
                            "the verdict)")
              : std::string())
+     << (report.options.estimator_source.empty()
+             ? std::string()
+             : ". On the scenarios with a `measurement`, the controller runs the estimator of `" +
+                   report.options.estimator_source + "`")
      << ". Verdict: **" << (report.all_passed ? "PASS" : "FAIL") << "**. Wall time "
      << Fmt(report.wall_time_s, 3) << " s on " << report.threads << " thread(s).\n\n";
   if (!report.baseline_failure.empty()) {

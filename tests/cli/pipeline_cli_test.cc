@@ -35,8 +35,15 @@ TEST(PipelineCli, IdentifyTuneValidateAndOneSummary) {
                            dir);
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   dir.Write("scenarios/short.yaml", kShort);
+  // An encoder-only scenario: validated with --estimator's EKF.
+  std::string enc = kShort;
+  enc.replace(enc.find("name: short"), 11, "name: short_enc");
+  dir.Write("scenarios/short_enc.yaml",
+            enc + "measurement: {channels: [alpha_v, alpha_h], quantization: "
+                     "{counts_per_rev: 2048}}\n");
   const auto r = RunTrms("pipeline --logs " + dir.File("logs") + " --params " + kModel +
-                             " --controller " + kController + " --scenarios " +
+                             " --controller " + kController + " --estimator " +
+                             SourcePath("data/controllers/encoders.yaml") + " --scenarios " +
                              dir.File("scenarios") + " --tune-on short --budget 10 "
                              "--monte-carlo 2 --no-plots --out " + dir.File("out"),
                          dir);
@@ -55,6 +62,11 @@ TEST(PipelineCli, IdentifyTuneValidateAndOneSummary) {
   EXPECT_THAT(summary, HasSubstr("| short |"));
   const nlohmann::json v = nlohmann::json::parse(Slurp(dir.File("out/validate/report.json")));
   EXPECT_EQ(v["scenarios"]["short"]["rh_lqr"]["monte_carlo"]["runs"].get<int>(), 2);
+  EXPECT_TRUE(v["scenarios"]["short_enc"]["rh_lqr"]["estimation_rmse"]["alpha_v"].is_number());
+  EXPECT_TRUE(v["scenarios"]["short_enc"].contains("rh_lqr_full_state"));
+  EXPECT_FALSE(v["scenarios"]["short"].contains("rh_lqr_full_state"));
+  EXPECT_THAT(summary, HasSubstr("`short_enc` measures only some channels: the tuned controller ran "
+                                 "the estimator of"));
   EXPECT_TRUE(fs::exists(dir.File("out/validate/stdout.txt")));
   EXPECT_THAT(r.out, HasSubstr("trms pipeline: " + dir.File("out")));
   // The reports and the stage logs on stderr name the folder the user asked

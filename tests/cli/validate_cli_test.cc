@@ -222,5 +222,31 @@ TEST(ValidateCli, EstimatorBesideTheFullStateAndMismatchedChannels) {
   EXPECT_FALSE(fs::exists(dir.File("bad/report.json")));
 }
 
+// --estimator FILE: the controller runs FILE's estimator on the measured
+// scenario; a file without an estimator is bad input naming file and key.
+TEST(ValidateCli, EstimatorFlagGivesTheControllerAnEstimator) {
+  TempDir dir;
+  const std::string sc = dir.Write(
+      "short.yaml", std::string(kShort) +
+                        "measurement: {channels: [alpha_v, alpha_h], quantization: "
+                        "{counts_per_rev: 2048}}\n");
+  const std::string cmd = "validate --model " + kModel + " --controller " + kController +
+                          " --scenario " + sc + " --no-plots --quiet --out ";
+  const auto r = RunTrms(cmd + dir.File("out") + " --estimator " +
+                             SourcePath("data/controllers/encoders.yaml"),
+                         dir);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("rh_lqr_full_state"));
+  const nlohmann::json j = nlohmann::json::parse(Slurp(dir.File("out/report.json")));
+  EXPECT_TRUE(j["scenarios"]["short"]["rh_lqr"]["estimation_rmse"]["alpha_v"].is_number());
+  EXPECT_THAT(j["estimator"].get<std::string>(), HasSubstr("encoders.yaml"));
+  EXPECT_THAT(Slurp(dir.File("out/report.md")), HasSubstr("runs the estimator of"));
+
+  const auto bad = RunTrms(cmd + dir.File("bad") + " --estimator " + kController, dir);
+  EXPECT_EQ(bad.exit_code, 2) << bad.out << bad.err;
+  EXPECT_THAT(bad.err, HasSubstr("--estimator: the file has no `estimator`"));
+  EXPECT_FALSE(fs::exists(dir.File("bad/report.json")));
+}
+
 }  // namespace
 }  // namespace trms

@@ -42,7 +42,7 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   const ControllerConfig c = Encoders();
   ASSERT_EQ(c.estimator.type, EstimatorType::kEkf);
   ASSERT_EQ(c.estimator.measured, (std::vector<int>{kAlphaV, kAlphaH}));
-  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 1.8e-3);
+  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 9e-4);
   EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.002);  // d_v
   const testing::TempDir dir;
   const std::string path = dir.File("enc.yaml");
@@ -243,7 +243,7 @@ TEST(Ekf, NoiseSettingsAreTuned) {
   for (int i = 0; i < kNz; ++i) {
     EXPECT_NEAR(back.estimator.process_noise(i) / start.estimator.process_noise(i), 1, 1e-12);
   }
-  EXPECT_NEAR(back.estimator.measurement_noise(kAlphaV), 1.8e-3, 1e-15);
+  EXPECT_NEAR(back.estimator.measurement_noise(kAlphaV), 9e-4, 1e-15);
   // The upper corner reaches the bounds.
   const ControllerConfig top = ConfigFromDecision(start, b, Eigen::VectorXd::Ones(z.size()));
   EXPECT_NEAR(top.estimator.process_noise(kNx), 0.02, 1e-15);
@@ -285,6 +285,40 @@ TEST(Ekf, ValidationReportsTheFullStateBesideTheEstimator) {
   EXPECT_DOUBLE_EQ(js["rh_lqr"]["estimation_rmse"]["alpha_v"].get<double>(),
                    e.tested.run.estimation_rmse(kAlphaV));
   EXPECT_FALSE(j["scenarios"]["fig4"].contains("rh_lqr_full_state"));
+}
+
+// ValidationOptions::estimator: a full-state controller runs that estimator
+// on the scenario with `measurement` only (and is reported beside its
+// full-state self there), and on the full state elsewhere.
+TEST(Ekf, ValidationGivesAFullStateControllerTheEstimatorOnMeasuredScenarios) {
+  Scenario enc = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
+  enc.duration = 6;
+  enc.transient = 3;
+  Scenario fig4 = LoadScenario(testing::SourcePath("data/scenarios/fig4.yaml"));
+  fig4.duration = 6;
+  fig4.transient = 3;
+  ControllerConfig full = Encoders();
+  full.estimator = EstimatorConfig();
+  ValidationOptions o;
+  o.threads = 1;
+  o.estimator = Encoders().estimator;
+  o.estimator_source = "encoders.yaml";
+  const ValidationReport r = RunValidation(NominalParameters(), full, {enc, fig4}, o);
+  ASSERT_EQ(r.scenarios.size(), 2u);
+  const ScenarioValidation& e = r.scenarios[0];
+  ASSERT_TRUE(e.tested.run.has_estimate);
+  EXPECT_EQ(e.full_state.run.controller, kFullStateControllerName);
+  EXPECT_FALSE(e.full_state.run.has_estimate);
+  // The encoders run with the estimator equals that of the file with it.
+  ValidationOptions plain;
+  plain.threads = 1;
+  const ValidationReport with_file = RunValidation(NominalParameters(), Encoders(), {enc}, plain);
+  EXPECT_EQ(*MetricValue(e.tested.run, "rmse_after_transient", "alpha_v"),
+            *MetricValue(with_file.scenarios[0].tested.run, "rmse_after_transient", "alpha_v"));
+  // fig4 (no measurement) runs on the full state: no estimate, no extra entry.
+  EXPECT_FALSE(r.scenarios[1].tested.run.has_estimate);
+  EXPECT_TRUE(r.scenarios[1].full_state.run.controller.empty());
+  EXPECT_EQ(ValidationReportToJson(r)["estimator"], "encoders.yaml");
 }
 
 }  // namespace

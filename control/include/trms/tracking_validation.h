@@ -63,6 +63,13 @@ struct ValidationOptions {
   // with a hover LQR on weights tuned for the adaptive controller.
   std::optional<ControllerConfig> baseline;
   std::string baseline_source;
+  // The state estimator the tested controller runs on every scenario with a
+  // `measurement` (replacing the controller file's own, if any); scenarios
+  // without one run the controller as its file says. `trms pipeline` passes
+  // one so a tuned full-state controller meets an encoder-only scenario with
+  // an estimator, as it would on the rig. Absent: the file's own estimator.
+  std::optional<EstimatorConfig> estimator;
+  std::string estimator_source;
   bool IsValid(std::string* why) const;
 };
 
