@@ -54,6 +54,69 @@ ControllerConfig ConfigOf(py::handle h, const std::string& what) {
                   std::string(py::str(py::type::of(h).attr("__name__"))));
 }
 
+// ControllerConfig.estimator as a dict with the controller file's keys
+// (type, measured, process_noise, measurement_noise, initial_std), names
+// as in the file.
+py::dict EstimatorToDict(const EstimatorConfig& e) {
+  py::dict d;
+  d["type"] = EstimatorTypeName(e.type);
+  py::list measured;
+  for (int i : e.measured) measured.append(StateName(i));
+  d["measured"] = measured;
+  py::dict pn, mn, is;
+  for (int i = 0; i < kNz; ++i) {
+    pn[AugmentedStateName(i)] = e.process_noise(i);
+    is[AugmentedStateName(i)] = e.initial_std(i);
+  }
+  for (int i : e.measured) mn[StateName(i)] = e.measurement_noise(i);
+  d["process_noise"] = pn;
+  d["measurement_noise"] = mn;
+  d["initial_std"] = is;
+  return d;
+}
+
+// Index of `name` among the first `n` augmented states, or ValueError naming
+// the key and the value.
+int AugmentedIndex(const std::string& name, int n, const std::string& key) {
+  for (int i = 0; i < n; ++i) {
+    if (name == AugmentedStateName(i)) return i;
+  }
+  ThrowValueError("estimator." + key + ": unknown channel '" + name + "'");
+}
+
+// The inverse of EstimatorToDict: None or {"type": "none"} is no estimator;
+// keys left out keep their defaults; unknown keys are a ValueError.
+EstimatorConfig EstimatorFromDict(py::handle h) {
+  EstimatorConfig e;
+  if (h.is_none()) return e;
+  if (!py::isinstance<py::dict>(h)) ThrowValueError("estimator: expected a dict or None");
+  const py::dict d = h.cast<py::dict>();
+  for (const auto& [k, v] : d) {
+    const std::string key = py::str(k);
+    if (key == "type") {
+      const std::string t = py::str(v);
+      if (t == "none") e.type = EstimatorType::kNone;
+      else if (t == "ekf") e.type = EstimatorType::kEkf;
+      else ThrowValueError("estimator.type: '" + t + "' (expected none or ekf)");
+    } else if (key == "measured") {
+      for (const auto& c : v) e.measured.push_back(AugmentedIndex(py::str(c), kNx, key));
+    } else if (key == "process_noise" || key == "measurement_noise" || key == "initial_std") {
+      if (!py::isinstance<py::dict>(v)) ThrowValueError("estimator." + key + ": expected a dict");
+      for (const auto& [ck, cv] : v.cast<py::dict>()) {
+        const std::string name = py::str(ck);
+        const double x = FiniteNumber(cv, "estimator." + key + "." + name);
+        if (key == "measurement_noise") e.measurement_noise(AugmentedIndex(name, kNx, key)) = x;
+        else if (key == "process_noise") e.process_noise(AugmentedIndex(name, kNz, key)) = x;
+        else e.initial_std(AugmentedIndex(name, kNz, key)) = x;
+      }
+    } else {
+      ThrowValueError("estimator: unknown key '" + key +
+                      "' (expected type, measured, process_noise, measurement_noise, initial_std)");
+    }
+  }
+  return e;
+}
+
 py::list EventNames(uint32_t events) {
   py::list l;
   for (int b = 0; b < kNumControllerEvents; ++b) {
@@ -301,6 +364,10 @@ void BindControl(py::module_& m) {
                     [](ControllerConfig& c, double v) { c.reference_filter = v; })
       .def_property("c_hat_filter", [](const ControllerConfig& c) { return c.c_hat_filter; },
                     [](ControllerConfig& c, py::handle v) { c.c_hat_filter = FiniteNumber(v, "c_hat_filter"); })
+      .def_property("estimator", [](const ControllerConfig& c) { return EstimatorToDict(c.estimator); },
+                    [](ControllerConfig& c, py::handle v) { c.estimator = EstimatorFromDict(v); },
+                    "The state estimator as a dict of the controller file's keys (type none|ekf, "
+                    "measured, process_noise, measurement_noise, initial_std); None: none")
       .def("validate", [](const ControllerConfig& c) {
         std::string why;
         return c.IsValid(&why) ? std::string() : why;

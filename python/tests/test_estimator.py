@@ -73,6 +73,38 @@ def test_unknown_estimator_keys_are_errors(tmp_path):
         trms.Controller(model=data("params/table1.yaml"), controller=str(bad))
 
 
+def test_controller_config_estimator_as_a_dict():
+    """ControllerConfig.estimator reads and writes the file's keys: a
+    full-state config given encoders.yaml's estimator steps like the file."""
+    enc = trms.load_controller(data("controllers/encoders.yaml"))
+    est = enc.estimator
+    assert est["type"] == "ekf" and est["measured"] == ["alpha_v", "alpha_h"]
+    assert est["measurement_noise"] == {"alpha_v": 9e-4, "alpha_h": 9e-4}
+    assert set(est["process_noise"]) == {"alpha_v", "alpha_h", "dalpha_v", "dalpha_h",
+                                         "omega_m", "omega_t", "d_v", "d_h"}
+    full = trms.load_controller(data("controllers/default.yaml"))
+    assert full.estimator["type"] == "none"
+    full.estimator = est
+    a = trms.Controller(model=data("params/table1.yaml"), controller=full)
+    b = trms.Controller(model=data("params/table1.yaml"),
+                        controller=data("controllers/encoders.yaml"))
+    assert a.info["measured"] == ["alpha_v", "alpha_h"]
+    w = np.array([0.1, 0.2])
+    for k in range(5):
+        y = np.array([0.001 * k, -0.002 * k])
+        np.testing.assert_array_equal(a.step(k * 0.01, y, w), b.step(k * 0.01, y, w))
+    full.estimator = None
+    assert full.estimator["type"] == "none"
+    with pytest.raises(ValueError, match="estimator: unknown key 'gain'"):
+        full.estimator = {"type": "ekf", "gain": 3}
+    with pytest.raises(ValueError, match="estimator.measured: unknown channel 'beta'"):
+        full.estimator = {"type": "ekf", "measured": ["beta"]}
+    with pytest.raises(ValueError, match="estimator.type: 'ukf'"):
+        full.estimator = {"type": "ukf"}
+    with pytest.raises(ValueError, match="measurement_noise.alpha_v"):
+        full.estimator = {"measurement_noise": {"alpha_v": math.nan}}
+
+
 def test_the_closed_loop_with_your_plant_example_runs():
     spec = importlib.util.spec_from_file_location(
         "closed_loop_with_your_plant", SOURCE / "examples" / "closed_loop_with_your_plant.py")
