@@ -255,16 +255,20 @@ TEST(Ekf, NoiseSettingsAreTuned) {
             std::string::npos);
 }
 
+// A shipped scenario cut to 6 s (transient 3 s), for the validation tests.
+Scenario ShortScenario(const std::string& name) {
+  Scenario s = LoadScenario(testing::SourcePath("data/scenarios/" + name + ".yaml"));
+  s.duration = 6;
+  s.transient = 3;
+  return s;
+}
+
 // trms validate: on a scenario with `measurement`, a controller with an
 // estimator is reported beside itself on the full state, with its estimation
 // RMSE; a scenario without one has no such entry.
 TEST(Ekf, ValidationReportsTheFullStateBesideTheEstimator) {
-  Scenario enc = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
-  enc.duration = 6;
-  enc.transient = 3;
-  Scenario fig4 = LoadScenario(testing::SourcePath("data/scenarios/fig4.yaml"));
-  fig4.duration = 6;
-  fig4.transient = 3;
+  const Scenario enc = ShortScenario("encoders");
+  const Scenario fig4 = ShortScenario("fig4");
   ValidationOptions o;
   o.threads = 1;
   const ValidationReport r = RunValidation(NominalParameters(), Encoders(), {enc, fig4}, o);
@@ -291,12 +295,8 @@ TEST(Ekf, ValidationReportsTheFullStateBesideTheEstimator) {
 // on the scenario with `measurement` only (and is reported beside its
 // full-state self there), and on the full state elsewhere.
 TEST(Ekf, ValidationGivesAFullStateControllerTheEstimatorOnMeasuredScenarios) {
-  Scenario enc = LoadScenario(testing::SourcePath("data/scenarios/encoders.yaml"));
-  enc.duration = 6;
-  enc.transient = 3;
-  Scenario fig4 = LoadScenario(testing::SourcePath("data/scenarios/fig4.yaml"));
-  fig4.duration = 6;
-  fig4.transient = 3;
+  const Scenario enc = ShortScenario("encoders");
+  const Scenario fig4 = ShortScenario("fig4");
   ControllerConfig full = Encoders();
   full.estimator = EstimatorConfig();
   ValidationOptions o;
