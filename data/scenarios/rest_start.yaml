@@ -18,5 +18,7 @@ transient: 10          # [s]
 thresholds:           # trms validate's verdict: requirements, not measured figures with a margin.
                       # RMSE: never worse than the hover-LQR baseline on the Table I model
                       # (0.0633 / 0.0808 rad, docs/validate.md). The goal of 0.02 / 0.04 rad
-                      # is not met (0.037 / 0.075: both inputs saturate ~1.5 s after each step).
+                      # is out of reach within the input bounds: examples/step_rmse_bound.py
+                      # bounds any controller at >= 0.0352 / 0.0519 rad on Table I (the
+                      # shipped controller: 0.0371 / 0.0745).
   rmse_after_transient: {alpha_v: 0.06, alpha_h: 0.08}      # [rad]
