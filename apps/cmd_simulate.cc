@@ -9,6 +9,8 @@
 
 #include "cli_util.h"
 #include "commands.h"
+#include "trms/closed_loop_excitation.h"
+#include "trms/controller_config.h"
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/experiment.h"
@@ -21,14 +23,144 @@ namespace {
 struct SimulateArgs {
   std::string params, inputs, excitation = "", x0, columns, out, plot, method = "adams";
   std::string map, mat_version = "5";
+  std::string closed_loop, hover, inputs_out;  // hover empty: 0,0
   double duration = 60, dt = 0.01, rtol = 1e-8, atol = 1e-10, noise = 0;
   double amplitude_m = -1, amplitude_t = -1, f_min = -1, f_max = -1;
   uint64_t seed = 1;
   bool no_plot = false;
 };
 
+// The excitation options of the flags, around the hover input `u_hover`.
+ExcitationOptions ExcitationOfArgs(const SimulateArgs& a, const Parameters& params) {
+  ExcitationOptions eo = DefaultExcitation(params);
+  eo.type = ParseExcitationType(a.excitation);
+  eo.duration = a.duration;
+  eo.dt = a.dt;
+  eo.seed = a.seed;
+  if (a.amplitude_m >= 0) eo.amplitude_m = a.amplitude_m;
+  if (a.amplitude_t >= 0) eo.amplitude_t = a.amplitude_t;
+  if (a.f_min > 0) eo.f_min = a.f_min;
+  if (a.f_max > 0) eo.f_max = a.f_max;
+  return eo;
+}
+
+SimulatorOptions SimulatorOfArgs(const SimulateArgs& a) {
+  SimulatorOptions so;
+  so.rtol = a.rtol;
+  so.atol = a.atol;
+  if (a.method == "bdf") {
+    so.method = SimulatorOptions::Method::kBdf;
+  } else if (a.method != "adams") {
+    throw InputError("--method: '" + a.method + "' (expected adams or bdf)");
+  }
+  std::string why;
+  if (!so.IsValid(&why)) throw InputError("--rtol/--atol: " + why);
+  return so;
+}
+
+std::string PlotPath(const SimulateArgs& a) {
+  return a.plot.empty() ? ReplaceExtension(a.out, ".png") : a.plot;
+}
+
+// Writes --out (and its plot, and `extra` logs): all or nothing. A .mat log
+// is plotted from a CSV copy beside it, removed afterwards.
+void WriteOutputs(const SimulateArgs& a, const Log& log, const std::string& title,
+                  const std::vector<std::pair<std::string, const Log*>>& extra = {}) {
+  const MatVersion mat_version = ParseMatVersion(a.mat_version);
+  const bool mat = IsMatPath(a.out);
+  std::string plot_csv = a.out;
+  struct RemoveCopy {
+    std::string path;
+    ~RemoveCopy() { if (!path.empty()) std::remove(path.c_str()); }
+  } copy;
+  if (mat && !a.no_plot) {
+    const std::filesystem::path out(a.out);
+    plot_csv = ((out.has_parent_path() ? out.parent_path() : std::filesystem::path(".")) /
+                ("." + out.filename().string() + ".plotXXXXXX"))
+                   .string();
+    const int fd = mkstemp(plot_csv.data());
+    if (fd < 0) throw InputError("--out " + a.out + ": cannot write in its folder");
+    ::close(fd);
+    copy.path = plot_csv;
+    WriteLog(plot_csv, log);
+  }
+  OutputTransaction outputs;
+  WriteAnyLog(a.out, log, mat_version);
+  for (const auto& [path, extra_log] : extra) WriteAnyLog(path, *extra_log, mat_version);
+  if (!a.no_plot) PlotLog(log, plot_csv, PlotPath(a), title);
+  outputs.Commit();
+}
+
+std::string MatNote(const SimulateArgs& a) {
+  return IsMatPath(a.out)
+             ? " (MAT v" + std::string(MatVersionName(ParseMatVersion(a.mat_version))) + ")"
+             : std::string();
+}
+
+// The default --inputs-out: the --out name with `_inputs` before its
+// extension (log.csv -> log_inputs.csv, run.mat -> run_inputs.mat).
+std::string DefaultInputsOut(const std::string& out) {
+  const std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + "_inputs" + p.extension().string())).string();
+}
+
+// --closed-loop: the excitation added to a hover-LQR's output
+// (closed_loop_excitation.h); writes the expected log and the inputs to play.
+int RunClosedLoop(const SimulateArgs& a) {
+  const std::string inputs_out = a.inputs_out.empty() ? DefaultInputsOut(a.out) : a.inputs_out;
+  OutputPlan plan;
+  plan.Input("--params", a.params);
+  plan.Input("--closed-loop", a.closed_loop);
+  plan.File("--out", a.out);
+  plan.File(a.inputs_out.empty() ? "--inputs-out (default)" : "--inputs-out", inputs_out);
+  if (!a.no_plot) plan.File(a.plot.empty() ? "--plot (default)" : "--plot", PlotPath(a));
+  plan.Check();
+  ParseMatVersion(a.mat_version);
+  const std::string hover_text = a.hover.empty() ? "0,0" : a.hover;
+  const std::vector<double> hover = ParseNumberList("--hover", hover_text);
+  if (hover.size() != 2) {
+    throw InputError("--hover " + hover_text + ": expected ALPHA_V,ALPHA_H [rad]");
+  }
+  const Parameters params = LoadParameters(a.params);
+  const ControllerConfig config = LoadControllerConfig(a.closed_loop);
+  ExcitationOptions eo = ExcitationOfArgs(a, params);
+  for (int j = 0; j < kNu; ++j) {  // the excitation stays inside the controller's box
+    eo.u_min[j] = config.u_min(j);
+    eo.u_max[j] = config.u_max(j);
+  }
+  ClosedLoopExcitationOptions co;
+  co.alpha_v = hover[0];
+  co.alpha_h = hover[1];
+  co.noise_sigma = a.noise;
+  co.noise_seed = a.seed;
+  if (!a.columns.empty()) co.columns = ParseStateColumns(a.columns);
+  co.simulator = SimulatorOfArgs(a);
+  const HoverLqrDesign lqr = DesignHoverLqr(params, config, co.alpha_v, co.alpha_h);
+  const InputSequence dither = DitherOf(MakeExcitation(lqr.u_hover, eo), lqr.u_hover);
+  const ClosedLoopExcitationResult r = SimulateClosedLoopExcitation(params, config, dither, co);
+  const std::string source = a.excitation + " excitation in closed loop (" + a.closed_loop + ")";
+  WriteOutputs(a, r.log, "trms simulate: " + source + " (" + a.params + ")",
+               {{inputs_out, &r.inputs}});
+  char verdict[400];
+  if (r.diverged) {
+    std::snprintf(verdict, sizeof verdict, "DIVERGED at t = %.2f s (%s)", r.diverged_at,
+                  r.divergence.c_str());
+  } else {
+    std::snprintf(verdict, sizeof verdict, "stable (max angle deviation %.3g rad)", r.max_deviation);
+  }
+  std::printf("trms simulate: closed-loop %s at hover %s rad, %zu samples, %.1f%% on a bound "
+              "(%s %zu, %s %zu), %s -> %s%s, inputs %s\n",
+              a.excitation.c_str(), hover_text.c_str(), r.samples, 100.0 * r.saturation_share,
+              InputName(params.structure.input, 0), r.on_bound[0],
+              InputName(params.structure.input, 1), r.on_bound[1], verdict, a.out.c_str(),
+              MatNote(a).c_str(), inputs_out.c_str());
+  if (!a.no_plot) std::printf("  plot: %s\n", PlotPath(a).c_str());
+  return r.diverged ? kExitFailed : kExitOk;
+}
+
 int RunSimulate(const SimulateArgs& a) {
-  const std::string plot = a.plot.empty() ? ReplaceExtension(a.out, ".png") : a.plot;
+  if (!a.closed_loop.empty()) return RunClosedLoop(a);
+  const std::string plot = PlotPath(a);
   OutputPlan plan;
   plan.Input("--params", a.params);
   plan.Input("--inputs", a.inputs);
@@ -36,7 +168,7 @@ int RunSimulate(const SimulateArgs& a) {
   plan.File("--out", a.out);
   if (!a.no_plot) plan.File(a.plot.empty() ? "--plot (default)" : "--plot", plot);
   plan.Check();
-  const MatVersion mat_version = ParseMatVersion(a.mat_version);
+  ParseMatVersion(a.mat_version);  // a bad --mat-version fails before any work
   if (!a.map.empty() && !IsMatPath(a.inputs)) {
     throw InputError("--map: for a .mat --inputs file (--inputs " +
                      (a.inputs.empty() ? std::string("not given") : a.inputs) + ")");
@@ -57,15 +189,7 @@ int RunSimulate(const SimulateArgs& a) {
       throw InputError(a.params + ": no hover equilibrium found for these parameters (residual " +
                        std::to_string(hover.residual) + ")");
     }
-    ExcitationOptions eo = DefaultExcitation(params);
-    eo.type = ParseExcitationType(a.excitation);
-    eo.duration = a.duration;
-    eo.dt = a.dt;
-    eo.seed = a.seed;
-    if (a.amplitude_m >= 0) eo.amplitude_m = a.amplitude_m;
-    if (a.amplitude_t >= 0) eo.amplitude_t = a.amplitude_t;
-    if (a.f_min > 0) eo.f_min = a.f_min;
-    if (a.f_max > 0) eo.f_max = a.f_max;
+    const ExcitationOptions eo = ExcitationOfArgs(a, params);
     inputs = InputsFromExcitation(MakeExcitation(hover.u, eo));
     inputs.input = params.structure.input;
     source = a.excitation + " excitation";
@@ -77,45 +201,14 @@ int RunSimulate(const SimulateArgs& a) {
     x0 = ComputeEquilibrium(params, 0, 0).x;
   }
   ExperimentOptions xo;
-  xo.simulator.rtol = a.rtol;
-  xo.simulator.atol = a.atol;
-  if (a.method == "bdf") {
-    xo.simulator.method = SimulatorOptions::Method::kBdf;
-  } else if (a.method != "adams") {
-    throw InputError("--method: '" + a.method + "' (expected adams or bdf)");
-  }
-  std::string why;
-  if (!xo.simulator.IsValid(&why)) throw InputError("--rtol/--atol: " + why);
+  xo.simulator = SimulatorOfArgs(a);
   xo.noise_sigma = a.noise;
   xo.noise_seed = a.seed;
   if (!a.columns.empty()) xo.columns = ParseStateColumns(a.columns);
   const Log log = SimulateExperiment(params, x0, inputs, xo);
-  // A .mat log is plotted from a CSV copy beside it, removed afterwards.
-  const bool mat = IsMatPath(a.out);
-  std::string plot_csv = a.out;
-  struct RemoveCopy {
-    std::string path;
-    ~RemoveCopy() { if (!path.empty()) std::remove(path.c_str()); }
-  } copy;
-  if (mat && !a.no_plot) {
-    const std::filesystem::path out(a.out);
-    plot_csv = ((out.has_parent_path() ? out.parent_path() : std::filesystem::path(".")) /
-                ("." + out.filename().string() + ".plotXXXXXX"))
-                   .string();
-    const int fd = mkstemp(plot_csv.data());
-    if (fd < 0) throw InputError("--out " + a.out + ": cannot write in its folder");
-    ::close(fd);
-    copy.path = plot_csv;
-    WriteLog(plot_csv, log);
-  }
-  // The log and its plot, both or neither.
-  OutputTransaction outputs;
-  WriteAnyLog(a.out, log, mat_version);
-  if (!a.no_plot) PlotLog(log, plot_csv, plot, "trms simulate: " + source + " (" + a.params + ")");
-  outputs.Commit();
+  WriteOutputs(a, log, "trms simulate: " + source + " (" + a.params + ")");
   std::printf("trms simulate: %s, %zu rows over %.3f s -> %s%s\n", source.c_str(), log.size(),
-              log.t.back() - log.t.front(), a.out.c_str(),
-              mat ? (" (MAT v" + std::string(MatVersionName(mat_version)) + ")").c_str() : "");
+              log.t.back() - log.t.front(), a.out.c_str(), MatNote(a).c_str());
   if (!a.no_plot) std::printf("  plot: %s\n", plot.c_str());
   return kExitOk;
 }
@@ -136,6 +229,20 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
                               "Built-in experiment around hover: multisine|prbs|chirp|step");
   inputs->excludes(exc);
   exc->excludes(inputs);
+  sub->add_option("--closed-loop", args->closed_loop,
+                  "Controller file (YAML, e.g. data/controllers/default.yaml; its delta [s], Q, R "
+                  "and input box u_min/u_max [N m, or V for a voltage model]): play --excitation "
+                  "as a dither added to a hover-LQR's output (designed at --hover with Q, R; acting "
+                  "every --dt = delta on the measured state, with --noise), clamped to the box. "
+                  "Writes the expected log (--out) and the inputs to play on the rig "
+                  "(--inputs-out). Exit 1 when the loop diverges (an angle leaves the reference by "
+                  "0.5 rad)");
+  sub->add_option("--hover", args->hover,
+                  "Hover reference ALPHA_V,ALPHA_H [rad] of --closed-loop (default 0,0)");
+  sub->add_option("--inputs-out", args->inputs_out,
+                  "Input file to play (--closed-loop): t,tau_m,tau_t [s, N m] or t,u_m,u_t [s, V] "
+                  "by the model's input, as --inputs reads it (default: the --out name with "
+                  "_inputs before the extension)");
   sub->add_option("--duration", args->duration, "Experiment length [s] (excitation)")
       ->capture_default_str();
   sub->add_option("--dt", args->dt, "Sample time [s] (excitation)")->capture_default_str();
@@ -172,6 +279,23 @@ void RegisterSimulate(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--plot", args->plot, "Plot file (PNG; default: the log's name with .png)");
   sub->add_flag("--no-plot", args->no_plot, "Do not plot");
   registry.Add(sub, [args]() {
+    if (!args->closed_loop.empty()) {
+      if (!args->inputs.empty()) {
+        throw InputError("simulate: --closed-loop plays a built-in --excitation, not an --inputs "
+                         "file: give --excitation TYPE instead of --inputs");
+      }
+      if (args->excitation.empty()) {
+        throw InputError("simulate: --closed-loop needs --excitation TYPE (the dither to add)");
+      }
+      if (!args->x0.empty()) {
+        throw InputError("simulate: --closed-loop starts at its --hover; --x0 is not used with it");
+      }
+    } else {
+      for (const auto& [flag, value] : {std::pair<const char*, bool>{"--hover", !args->hover.empty()},
+                                        {"--inputs-out", !args->inputs_out.empty()}}) {
+        if (value) throw InputError(std::string("simulate: ") + flag + " is for --closed-loop");
+      }
+    }
     if (args->inputs.empty() && args->excitation.empty()) {
       throw InputError("simulate: give --inputs FILE or --excitation TYPE");
     }
