@@ -61,6 +61,7 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"columns", "--columns"},
       {"distribution", "--report-from"},
       {"excitation", "--excitation"},
+      {"fit_offsets", "--fit-offsets"},
       {"fix", "--fix"},
       {"free", "--free"},
       {"init", "--init"},

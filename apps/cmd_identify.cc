@@ -22,6 +22,7 @@
 #include "trms/identify.h"
 #include "trms/io.h"
 #include "trms/mat_log.h"
+#include "trms/offsets.h"
 #include "trms/output_policy.h"
 #include "trms/parameters.h"
 #include "trms/plot.h"
@@ -117,6 +118,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   ParseQuantization(a.quantization, &o.fit.quantization);
+  if (!a.fit_offsets.empty()) o.fit.fit_offsets = ParseOffsetChannels(a.fit_offsets);
   if (!a.channels.empty()) {
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
@@ -290,6 +292,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--quantization", args->quantization,
                   "Quantised channels: CHANNEL=STEP[,...] (e.g. alpha_v=0.00307 for 2048 counts/rev); "
                   "noise weight sqrt(SIGMA^2 + STEP^2/12) with --noise, else max(estimate, STEP/sqrt(12))");
+  sub->add_option("--fit-offsets", args->fit_offsets,
+                  "Encoder offsets: fit one angle offset per training log and channel "
+                  "(alpha_v and/or alpha_h; y_logged = x + offset), reported with its std error");
   sub->add_option("--channels", args->channels,
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_option("--init", args->init,

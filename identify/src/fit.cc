@@ -19,6 +19,7 @@
 #include "trms/errors.h"
 #include "trms/excitation.h"
 #include "trms/io.h"
+#include "trms/offsets.h"
 
 namespace trms {
 
@@ -190,6 +191,8 @@ bool FitOptions::IsValid(std::string* why) const {
       return fail(std::string("noise level of ") + StateName(i) + " must be >= 0");
     if (!(std::isfinite(quantization[i]) && quantization[i] >= 0))
       return fail(std::string("`quantization` of ") + StateName(i) + " must be >= 0");
+    if (fit_offsets[i] && !OffsetChannelAllowed(i))
+      return fail(std::string("`fit_offsets`: ") + StateName(i) + " is not an encoder angle");
   }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
@@ -341,6 +344,8 @@ struct PreparedLog {
   std::array<double, kNx> sigma_continuity{};
   std::vector<size_t> bounds;  // segment boundaries b_0 = 0 < ... < b_S = n - 1
   std::vector<double> states;  // 6 per segment (Ceres parameter blocks)
+  std::vector<int> offset_channels;  // encoder offsets (offsets.h), in this order
+  std::vector<double> offsets;       // their values [rad] (one Ceres block when non-empty)
   size_t NumSegments() const { return bounds.size() - 1; }
   double* State(size_t j) { return states.data() + kNx * j; }
 };
@@ -509,7 +514,9 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
       pl.channels[c] = log.measured[c] && o.use_channel[c];
       present[c] = present[c] || pl.channels[c];
       used += pl.channels[c] ? 1 : 0;
+      if (pl.channels[c] && o.fit_offsets[c]) pl.offset_channels.push_back(c);
     }
+    pl.offsets.assign(pl.offset_channels.size(), 0.0);
     if (used == 0) {
       throw InputError(log.source + ": none of the channels used in the fit is in this log");
     }
@@ -525,6 +532,10 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     }
     if (o.quantization[c] > 0 && !present[c]) {
       throw InputError(std::string("`quantization`: channel ") + StateName(c) +
+                       " is not in any log used in the fit");
+    }
+    if (o.fit_offsets[c] && !present[c]) {
+      throw InputError(std::string("`fit_offsets`: channel ") + StateName(c) +
                        " is not in any log used in the fit");
     }
     if (o.noise_sigma[c] > 0 && !present[c]) {
@@ -960,12 +971,15 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
     for (int c = 0; c < kNx; ++c) nch += pl.channels[c] ? 1 : 0;
     fp.measurements += static_cast<long>(pl.log->size()) * nch;
   }
-  res->dof = fp.measurements - nf - kNx * static_cast<long>(fp.logs.size());
+  long num_offsets = 0;
+  for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<long>(pl.offsets.size());
+  res->dof = fp.measurements - nf - num_offsets - kNx * static_cast<long>(fp.logs.size());
   if (res->dof <= 0) {
     throw InputError("identify: " + std::to_string(fp.measurements) + " measurements for " +
                      std::to_string(nf) + " parameters and " +
-                     std::to_string(kNx * fp.logs.size()) +
-                     " initial states: too little data (give longer logs or fix parameters)");
+                     std::to_string(kNx * fp.logs.size()) + " initial states and " +
+                     std::to_string(num_offsets) +
+                     " offsets: too little data (give longer logs or fix parameters)");
   }
 
   // The starting segment states.
@@ -1017,6 +1031,14 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
   fp->residual_first_state.clear();
   fp->residual_has_next.clear();
   fp->num_states = 0;
+  // The encoder offsets (offsets.h) come right after theta in the Jacobian's
+  // columns: the analysis treats them as parameters.
+  for (PreparedLog& pl : fp->logs) {
+    if (pl.offsets.empty()) continue;
+    problem.AddParameterBlock(pl.offsets.data(), static_cast<int>(pl.offsets.size()));
+    fp->ordering->AddElementToGroup(pl.offsets.data(), 1);
+    fp->blocks_in_order.push_back(pl.offsets.data());
+  }
   for (size_t l = 0; l < fp->logs.size(); ++l) {
     PreparedLog& pl = fp->logs[l];
     const int first_state_of_log = fp->num_states;
@@ -1030,8 +1052,14 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
       const SegmentData data = MakeSegment(pl, j, stage, res.scale, res.log_scale, layout);
       std::vector<double*> blocks = {pl.State(j), theta};
       if (data.continuity) blocks.push_back(pl.State(j + 1));
-      fp->residual_ids.push_back(
-          problem.AddResidualBlock(new ShootingSegmentCost(data), nullptr, blocks));
+      ceres::CostFunction* cost = nullptr;
+      if (pl.offsets.empty()) {
+        cost = new ShootingSegmentCost(data);
+      } else {
+        cost = new OffsetSegmentCost(data, pl.offset_channels);
+        blocks.push_back(pl.offsets.data());
+      }
+      fp->residual_ids.push_back(problem.AddResidualBlock(cost, nullptr, blocks));
       fp->residual_log.push_back(static_cast<int>(l));
       fp->residual_segment.push_back(static_cast<int>(j));
       fp->residual_first_state.push_back(first_state_of_log + static_cast<int>(j));
@@ -1145,6 +1173,11 @@ void CollectEstimate(const ParameterSpec& spec, FitProblem* fp, FitResult* res) 
       le.segment_states.push_back(s);
     }
     le.x0 = le.segment_states.front();
+    for (size_t q = 0; q < pl.offset_channels.size(); ++q) {
+      le.offset_fitted[pl.offset_channels[q]] = true;
+      le.offset[pl.offset_channels[q]] = pl.offsets[q];
+      le.offset_std_error[pl.offset_channels[q]] = kNaN;
+    }
     res->logs.push_back(le);
   }
 }
@@ -1242,8 +1275,9 @@ void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) 
     for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
       for (int c = 0; c < d.num_channels; ++c) {
         const int ch = d.channels[c];
-        // r = (x - y) / sigma
-        res->logs[l].residuals[d.k_begin + static_cast<size_t>(k)](ch) = -r[row++] * pl.sigma[ch];
+        // r = (x - y) / sigma; with an offset o the model's output is x + o.
+        res->logs[l].residuals[d.k_begin + static_cast<size_t>(k)](ch) =
+            -r[row++] * pl.sigma[ch] - res->logs[l].offset[ch];
       }
     }
   }
@@ -1254,6 +1288,7 @@ void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) 
 struct Identifiability {
   std::set<int> flagged;
   double s_null = 0;
+  OffsetInformation offsets;  // with encoder offsets (offsets.h)
 };
 
 // Identifiability: eigen-decomposition of the reduced information matrix.
@@ -1266,7 +1301,7 @@ struct Identifiability {
 // the singular values and vectors, null directions, relative standard errors
 // and the unidentifiable parameters of *res.
 Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& o,
-                                       FitResult* res) {
+                                       int num_offsets, FitResult* res) {
   const int nf = static_cast<int>(res->free.size());
   const double s = std::sqrt(res->residual_variance);
   for (int e = 0; e < static_cast<int>(jac->values.size()); ++e) {
@@ -1276,7 +1311,14 @@ Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& 
       jac->values[e] *= res->scale[i] / res->estimate[i];
     }
   }
-  const Analysis analysis = ReducedInformation(*jac, nf);
+  Analysis analysis = ReducedInformation(*jac, nf + num_offsets);
+  Identifiability id;
+  if (num_offsets > 0) {
+    // The offsets' standard errors, and the parameters' information with the
+    // offsets profiled out (offsets.h).
+    id.offsets = ProfileOffsets(analysis.F, nf, s, o.rank_tolerance, o.identifiability_threshold);
+    analysis.F = id.offsets.parameter_information;
+  }
   if (analysis.ridge) {
     res->warnings.push_back("some segment states are not determined by the data (the reduced "
                             "information needed a ridge); check the measured channels");
@@ -1290,7 +1332,6 @@ Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& 
     res->singular_values(k) = std::sqrt(std::max(eig.eigenvalues()(src), 0.0));
     res->singular_vectors.col(k) = eig.eigenvectors().col(src);
   }
-  Identifiability id;
   const double smax = res->singular_values(0);
   id.s_null = o.rank_tolerance * smax;
   std::set<int> suggested;
@@ -1442,6 +1483,52 @@ RowMajorMatrix ThetaCovariance(const FitProblem& fp, const ceres::CRSMatrix& jac
   return C;
 }
 
+// With encoder offsets: the covariance of u as the pseudo-inverse of the
+// reduced information (states and offsets profiled out; the directions the
+// analysis found null dropped), in the layout's slots.
+RowMajorMatrix ReducedInformationCovariance(const ThetaLayout& layout, const Identifiability& id,
+                                            FitResult* res) {
+  const int nf = static_cast<int>(res->free.size());
+  Eigen::MatrixXd Cu = Eigen::MatrixXd::Zero(nf, nf);
+  for (int k = 0; k < nf; ++k) {
+    const double sv = res->singular_values(k);
+    if (sv > id.s_null) {
+      Cu.noalias() += res->singular_vectors.col(k) * res->singular_vectors.col(k).transpose() / (sv * sv);
+    }
+  }
+  RowMajorMatrix C = Eigen::MatrixXd::Zero(layout.size, layout.size);
+  for (int a = 0; a < nf; ++a) {
+    for (int b = 0; b < nf; ++b) C(layout.slot[res->free[a]], layout.slot[res->free[b]]) = Cu(a, b);
+  }
+  res->covariance_info = {true, "REDUCED_INFORMATION", {},
+                          "with encoder offsets: pseudo-inverse of the reduced information "
+                          "(segment states and offsets profiled out)"};
+  return C;
+}
+
+// The offsets' standard errors (id.offsets, in the order of the logs and
+// their offset channels) into the per-log estimates.
+void StoreOffsetErrors(const FitProblem& fp, const Identifiability& id, FitResult* res) {
+  size_t q = 0;
+  std::vector<std::string> undetermined;
+  for (size_t l = 0; l < fp.logs.size(); ++l) {
+    for (int c : fp.logs[l].offset_channels) {
+      TRMS_DEMAND(q < id.offsets.std_error.size());
+      res->logs[l].offset_std_error[c] = id.offsets.std_error[q];
+      res->logs[l].offset_determined[c] = id.offsets.determined[q];
+      if (!id.offsets.determined[q]) undetermined.push_back(fp.logs[l].name + ":" + StateName(c));
+      ++q;
+    }
+  }
+  if (!undetermined.empty()) {
+    std::string names;
+    for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
+    res->warnings.push_back("encoder offsets not determined by these logs: " + names +
+                            " (a yaw offset trades against ah0 when ah0 is free: fix ah0, "
+                            "or read only the differences between logs)");
+  }
+}
+
 // Covariance, standard errors and correlation of the parameters from theta's
 // covariance C: cov(p) = s^2 S C S, S = diag(scale); undefined (NaN) for the
 // flagged parameters.
@@ -1518,7 +1605,10 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   res.residual_variance = 2 * cost / static_cast<double>(res.dof);
   ResidualStatistics(fp, residuals, o, &res);
   SampleResiduals(fp, o, &res);
-  const Identifiability id = AnalyseIdentifiability(&jac, o, &res);
+  int num_offsets = 0;
+  for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<int>(pl.offsets.size());
+  const Identifiability id = AnalyseIdentifiability(&jac, o, num_offsets, &res);
+  StoreOffsetErrors(fp, id, &res);
   if (res.status == FitStatus::kIterationLimit) {
     ExplainIterationLimit(&res);
     return res;  // no covariance for a fit that did not converge
@@ -1528,7 +1618,8 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
       std::chrono::duration<double>(std::chrono::steady_clock::now() - analysis_start).count();
 
   const auto covariance_start = std::chrono::steady_clock::now();
-  const RowMajorMatrix C = ThetaCovariance(fp, jac, id, o, &res);
+  const RowMajorMatrix C = num_offsets > 0 ? ReducedInformationCovariance(fp.layout, id, &res)
+                                           : ThetaCovariance(fp, jac, id, o, &res);
   res.solver.covariance_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_start).count();
   ParameterCovariance(C, fp.layout, id, &res);

@@ -139,10 +139,27 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
 
   const Parameters& p = out.fit.estimate;
   std::array<bool, kNx> channels = options.fit.use_channel;
+  // With encoder offsets (offsets.h) the training logs are validated on their
+  // offset-corrected data, y - offset; held-out logs as logged.
+  std::vector<Log> corrected;
+  bool any_offset = false;
+  for (const LogEstimate& est : out.fit.logs) {
+    for (int c = 0; c < kNx; ++c) any_offset = any_offset || est.offset_fitted[c];
+  }
+  for (size_t l = 0; any_offset && l < train.size(); ++l) {
+    corrected.push_back(train[l].log);
+    const LogEstimate& est = out.fit.logs[l];
+    for (StateVector& x : corrected.back().x) {
+      for (int c = 0; c < kNx; ++c) {
+        if (est.offset_fitted[c]) x(c) -= est.offset[c];
+      }
+    }
+  }
+  auto TrainLog = [&](size_t l) -> const Log& { return any_offset ? corrected[l] : train[l].log; };
   if (options.validate_training) {
     for (size_t l = 0; l < train.size(); ++l) {
       LogValidation v =
-          ValidateOnLog(train[l].name, train[l].log, p, out.fit.logs[l].x0, channels, options.simulator);
+          ValidateOnLog(train[l].name, TrainLog(l), p, out.fit.logs[l].x0, channels, options.simulator);
       v.x0_source = "fit";
       out.validation.push_back(std::move(v));
     }
@@ -171,7 +188,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   for (size_t l = 0; l < out.validation.size(); ++l) {
     LogValidation& v = out.validation[l];
     const Log& log = v.held_out ? validate[l - (options.validate_training ? train.size() : 0)].log
-                                : train[l].log;
+                                : TrainLog(l);
     v.prediction = PredictKStep(log, p, v.x0, channels, po);
     if (v.divergence.diverged) {
       out.warnings.push_back("the free run on " + v.name + " diverged at t = " +

@@ -228,6 +228,7 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.Get("linear_solver", &a.linear_solver);
   if (o.Has("noise")) a.noise = NoiseItems(kwargs["noise"]);
   o.GetList("channels", &a.channels);
+  o.GetList("fit_offsets", &a.fit_offsets);
   o.Get("init", &a.init);
   o.Get("auto_fix", &a.auto_fix);
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);

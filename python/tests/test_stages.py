@@ -84,6 +84,8 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
      ["identify", "--fix", "a1,nonsense"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, loss="square"),
      ["identify", "--loss", "square"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, fit_offsets=["alpha_v", "omega_m"]),
+     ["identify", "--fit-offsets", "alpha_v,omega_m"]),
 ])
 def test_bad_options_raise_the_clis_message(tmp_path, table1, default_controller, call, flags):
     with pytest.raises(ValueError) as e:

@@ -69,7 +69,8 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     from the starting parameters (Params or a path), with held-out logs
     `validate`. Options are the CLI's flags: free, fix, bound, segment,
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
-    channels, init ("params" or "auto"), auto_fix, auto_fix_rounds,
+    channels, fit_offsets (["alpha_v", "alpha_h"]: per-log encoder offsets,
+    report["offsets"]), init ("params" or "auto"), auto_fix, auto_fix_rounds,
     identifiability_threshold, x0_window, map (the columns of .mat logs, as
     --map), out (FIT.yaml; default: a temporary file), report, plots, quiet
     (True). A log may be a CSV or a MATLAB .mat file."""

@@ -22,6 +22,24 @@ constexpr double kZ95 = 1.959963984540054;  // normal 97.5 % quantile
 // A finite number, or null (JSON has no NaN).
 json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+// offsets.<log>.<channel> = {value, std_error (null: not determined), determined}
+// [rad], for the training logs with fitted encoder offsets (offsets.h).
+json OffsetsJson(const IdentifyResult& r) {
+  json out = json::object();
+  for (const LogEstimate& le : r.fit.logs) {
+    json lj = json::object();
+    for (int c = 0; c < kNx; ++c) {
+      if (!le.offset_fitted[c]) continue;
+      lj[StateName(c)] = {{"value", Num(le.offset[c])},
+                          {"std_error", le.offset_determined[c] ? Num(le.offset_std_error[c]) : json(nullptr)},
+                          {"determined", le.offset_determined[c]},
+                          {"unit", "rad"}};
+    }
+    if (!lj.empty()) out[le.name] = lj;
+  }
+  return out;
+}
+
 std::string Fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
@@ -359,6 +377,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   j["prediction_fit_percent"] = pfitp;
   j["prediction_rmse"] = prmse;
   j["logs"] = logs;
+  j["offsets"] = OffsetsJson(r);
 
   json rounds = json::array();
   for (const FitRound& fr : r.rounds) {
@@ -384,6 +403,50 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+// Whether any training log has a fitted encoder offset (offsets.h).
+bool HasOffsets(const FitResult& fit) {
+  for (const LogEstimate& le : fit.logs) {
+    for (int c = 0; c < kNx; ++c) {
+      if (le.offset_fitted[c]) return true;
+    }
+  }
+  return false;
+}
+
+// "2 encoder offsets fitted (2 determined)": the summary line's part.
+std::string OffsetsSummary(const FitResult& fit) {
+  int n = 0, determined = 0;
+  for (const LogEstimate& le : fit.logs) {
+    for (int c = 0; c < kNx; ++c) {
+      if (!le.offset_fitted[c]) continue;
+      ++n;
+      determined += le.offset_determined[c] ? 1 : 0;
+    }
+  }
+  return std::to_string(n) + " encoder offsets fitted (" + std::to_string(determined) +
+         " determined)";
+}
+
+// The offsets' table (a Markdown table in the text summary).
+std::string OffsetsTable(const IdentifyResult& r) {
+  std::ostringstream out;
+  out << "\nencoder offsets [rad] (y_logged = x + offset; held-out logs: not estimated, not applied):\n"
+      << "| log | channel | offset | std error |\n|---|---|---|---|\n";
+  for (const LogEstimate& le : r.fit.logs) {
+    for (int c = 0; c < kNx; ++c) {
+      if (!le.offset_fitted[c]) continue;
+      out << "| " << le.name << " | " << StateName(c) << " | " << Fmt("%.6g", le.offset[c]) << " | "
+          << (le.offset_determined[c] ? Fmt("%.3g", le.offset_std_error[c]) : "not determined")
+          << " |\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace
+
 std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& options) {
   const FitResult& fit = r.fit;
   std::ostringstream out;
@@ -391,6 +454,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
       << " iterations (" << Fmt("%.2f", fit.solver.seconds) << " s), cost "
       << Fmt("%.6g", fit.solver.initial_cost) << " -> " << Fmt("%.6g", fit.solver.final_cost);
   if (r.rounds.size() > 1) out << ", " << r.rounds.size() << " rounds (--auto-fix)";
+  if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   out << "\n";
   if (!r.ok) out << "FAILED: " << r.message << "\n";
   const bool analysed = fit.ok() && fit.singular_values.size() > 0;
@@ -434,6 +498,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
     }
     out << line;
   }
+  if (HasOffsets(fit) && analysed) out << OffsetsTable(r);
   if (fit.singular_values.size() > 0) {
     out << "\nsingular values of the scaled Jacobian (states profiled out):";
     for (int k = 0; k < fit.singular_values.size(); ++k) {

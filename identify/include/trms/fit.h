@@ -182,6 +182,9 @@ struct FitOptions {
   // channels_explicit, each must be present in at least one log.
   std::array<bool, kNx> use_channel{{true, true, true, true, true, true}};
   bool channels_explicit = false;
+  // Per-log encoder offsets (offsets.h): one unknown per training log and
+  // listed channel (alpha_v, alpha_h only) that measures it.
+  std::array<bool, kNx> fit_offsets{};
   double continuity_sigma_ratio = 0.01;    // sigma^cont = ratio * sigma
   double identifiability_threshold = 0.5;  // relative std error above: not determined
   double rank_tolerance = 1e-8;            // sigma_k / sigma_max below: exact null direction
@@ -221,6 +224,12 @@ struct LogEstimate {
   // loss applied) [unit]; 0 in the channels not in the residuals. Filled for
   // a fit that got to the analysis (the residual tests, residual_analysis.h).
   std::vector<StateVector> residuals;
+  // Encoder offsets (FitOptions::fit_offsets; offsets.h) [rad]: fitted where
+  // offset_fitted; std error NaN where not determined (offset_determined false).
+  std::array<bool, kNx> offset_fitted{};
+  std::array<double, kNx> offset{};
+  std::array<double, kNx> offset_std_error{};
+  std::array<bool, kNx> offset_determined{};
 };
 
 struct CovarianceInfo {

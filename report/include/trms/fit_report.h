@@ -27,6 +27,10 @@
 //                          max_lag, lags_outside, pass}, cross_correlation.<input>
 //                          {same}, pass} (residual_analysis.h)
 //   residual_summary       {missed_channels, max_lag, residuals, message}
+//   offsets.<log>.<channel>  encoder offsets (`fit_offsets`, offsets.h) of the
+//                          training logs: {value, std_error (null when not
+//                          determined), determined, unit: "rad"}; {} without
+//                          offsets; held-out logs: not estimated
 //   solver                 {iterations, termination, message, seconds,
 //                           initial_cost, final_cost, rounds, linear_solver,
 //                           residuals, parameters}
