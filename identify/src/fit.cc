@@ -1489,13 +1489,8 @@ RowMajorMatrix ThetaCovariance(const FitProblem& fp, const ceres::CRSMatrix& jac
 RowMajorMatrix ReducedInformationCovariance(const ThetaLayout& layout, const Identifiability& id,
                                             FitResult* res) {
   const int nf = static_cast<int>(res->free.size());
-  Eigen::MatrixXd Cu = Eigen::MatrixXd::Zero(nf, nf);
-  for (int k = 0; k < nf; ++k) {
-    const double sv = res->singular_values(k);
-    if (sv > id.s_null) {
-      Cu.noalias() += res->singular_vectors.col(k) * res->singular_vectors.col(k).transpose() / (sv * sv);
-    }
-  }
+  const Eigen::MatrixXd Cu =
+      PseudoInverseFromSpectrum(res->singular_values, res->singular_vectors, id.s_null);
   RowMajorMatrix C = Eigen::MatrixXd::Zero(layout.size, layout.size);
   for (int a = 0; a < nf; ++a) {
     for (int b = 0; b < nf; ++b) C(layout.slot[res->free[a]], layout.slot[res->free[b]]) = Cu(a, b);
@@ -1520,13 +1515,7 @@ void StoreOffsetErrors(const FitProblem& fp, const Identifiability& id, FitResul
       ++q;
     }
   }
-  if (!undetermined.empty()) {
-    std::string names;
-    for (const std::string& n : undetermined) names += (names.empty() ? "" : ", ") + n;
-    res->warnings.push_back("encoder offsets not determined by these logs: " + names +
-                            " (a yaw offset trades against ah0 when ah0 is free: fix ah0, "
-                            "or read only the differences between logs)");
-  }
+  if (!undetermined.empty()) res->warnings.push_back(UndeterminedOffsetsWarning(undetermined));
 }
 
 // Covariance, standard errors and correlation of the parameters from theta's

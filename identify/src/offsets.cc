@@ -126,4 +126,24 @@ OffsetInformation ProfileOffsets(const Eigen::MatrixXd& F_ext, int num_free, dou
   return out;
 }
 
+Eigen::MatrixXd PseudoInverseFromSpectrum(const Eigen::VectorXd& singular_values,
+                                          const Eigen::MatrixXd& vectors, double s_null) {
+  const int n = static_cast<int>(vectors.rows());
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
+  for (int k = 0; k < singular_values.size(); ++k) {
+    const double sv = singular_values(k);
+    if (sv > s_null) C.noalias() += vectors.col(k) * vectors.col(k).transpose() / (sv * sv);
+  }
+  return C;
+}
+
+std::string UndeterminedOffsetsWarning(const std::vector<std::string>& names) {
+  if (names.empty()) return "";
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  return "encoder offsets not determined by these logs: " + list +
+         " (a yaw offset trades against ah0 when ah0 is free: fix ah0, or read only the "
+         "differences between logs)";
+}
+
 }  // namespace trms

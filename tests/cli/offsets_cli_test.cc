@@ -61,10 +61,14 @@ TEST(OffsetsCli, ReportHasTheOffsetsWithTheirErrors) {
     EXPECT_EQ(o.at("unit"), "rad");
     EXPECT_FALSE(j.at("offsets").at(name).contains("alpha_h"));
   }
-  // Without the flag the key is there and empty.
+  // Without the flag the same logs fail (the constants cannot explain the
+  // offsets: measured, residuals > 10 x the noise); the failed report has the
+  // key, empty.
   const auto plain = RunTrms(base, dir);
-  ASSERT_EQ(plain.exit_code, 0) << plain.err;
-  EXPECT_TRUE(nlohmann::json::parse(Slurp(report)).at("offsets").empty());
+  EXPECT_EQ(plain.exit_code, 1) << plain.err;
+  const nlohmann::json jp = nlohmann::json::parse(Slurp(report));
+  EXPECT_EQ(jp.at("status"), "failed");
+  EXPECT_TRUE(jp.at("offsets").empty());
 }
 
 TEST(OffsetsCli, AChannelThatIsNotAnEncoderAngleIsAnError) {

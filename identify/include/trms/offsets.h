@@ -92,4 +92,14 @@ struct OffsetInformation {
 OffsetInformation ProfileOffsets(const Eigen::MatrixXd& F_ext, int num_free, double s,
                                  double rank_tolerance, double max_std_error);
 
+// sum_k v_k v_k^T / sigma_k^2 over the singular values sigma_k > s_null (the
+// columns of `vectors`): the pseudo-inverse of the information matrix with
+// the null directions dropped; the parameter covariance (unscaled by s^2)
+// of a fit with offsets.
+Eigen::MatrixXd PseudoInverseFromSpectrum(const Eigen::VectorXd& singular_values,
+                                          const Eigen::MatrixXd& vectors, double s_null);
+
+// The warning naming the offsets not determined ("log:channel"); empty when none.
+std::string UndeterminedOffsetsWarning(const std::vector<std::string>& names);
+
 }  // namespace trms
