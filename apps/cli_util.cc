@@ -62,6 +62,7 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"distribution", "--report-from"},
       {"dt", "--dt"},
       {"excitation", "--excitation"},
+      {"fit_offsets", "--fit-offsets"},
       {"fix", "--fix"},
       {"free", "--free"},
       {"hover", "--hover"},
