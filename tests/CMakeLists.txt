@@ -37,6 +37,8 @@ if(TRMS_BUILD_TESTS)
   # are instantiated from the library's private implementation header.
   target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances_2x1.cc)
+  # The CARE tests' helpers (care_test_util.h), shared by the four CARE units.
+  target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_test_util.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
   target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
   # The MAT-log tests write their .mat files with matio (mat_log_test.cc).
