@@ -5,10 +5,10 @@
 #include <set>
 #include <sstream>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Core>
 #include <yaml-cpp/yaml.h>
 
+#include "spd_check.h"
 #include "trms/errors.h"
 #include "trms/io.h"
 #include "trms/yaml_util.h"
@@ -21,22 +21,8 @@ const std::vector<std::string> kKeys = {"type", "delta", "Q",     "R",          
                                         "gamma", "R_min", "R_max", "max_rescale", "u_min",
                                         "u_max", "rcond_min"};
 
-// Symmetric (relative 1e-12) and positive definite; on failure `why` says which.
-template <int N>
-bool IsSpd(const Eigen::Matrix<double, N, N>& M, std::string* why) {
-  const double scale = M.cwiseAbs().maxCoeff();
-  if (!((M - M.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * scale)) {
-    if (why) *why = "not symmetric";
-    return false;
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(M);
-  const double lmin = eig.eigenvalues().minCoeff();
-  if (!(lmin > 0) || Eigen::LLT<Eigen::Matrix<double, N, N>>(M).info() != Eigen::Success) {
-    if (why) *why = "not positive definite (smallest eigenvalue " + FormatDouble(lmin) + ")";
-    return false;
-  }
-  return true;
-}
+// The SPD check of Q and R (and its eigensolver) compiles in spd_check.cc.
+using control_detail::IsSpd;
 
 template <int N>
 std::string MatrixText(const Eigen::Matrix<double, N, N>& M) {
