@@ -35,8 +35,13 @@ if(TRMS_BUILD_TESTS)
   endforeach()
   # The small fixed-size CARE solvers only the tests use (care_instances.cc)
   # are instantiated from the library's private implementation header.
+  # Their cold stages compile in units of their own (care_instances.h).
   target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances.cc
     ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances_2x1.cc)
+  foreach(_stage schur_1x1 eigen_1x1 schur_2x1 eigen_2x1)
+    target_sources(trms_control_tests PRIVATE
+      ${CMAKE_CURRENT_SOURCE_DIR}/control/care_stages_${_stage}.cc)
+  endforeach()
   # The CARE tests' helpers (care_test_util.h), shared by the four CARE units.
   target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_test_util.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
