@@ -33,7 +33,7 @@ const TrmsCare& Problem() {
     // A tracking state: the equilibrium's angles and rotor speeds, pitch and
     // yaw moving at 0.2 and 0.3 rad/s. The previous sample, 10 ms earlier:
     // angles 2 and 3 mrad back, rates 0.02 and 0.03 rad/s lower, main rotor
-    // 1 rad/s slower (the same steps as the warm-path test in care_test.cc).
+    // 1 rad/s slower (the same steps as the warm-path test in care_warm_test.cc).
     trms::StateVector x = eq.x, step;
     x(trms::kDAlphaV) = 0.2;
     x(trms::kDAlphaH) = 0.3;

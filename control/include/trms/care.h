@@ -138,7 +138,7 @@ CareResult SolveCareWarm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 // Allocation-free variant for fixed sizes (the controller's N = 6, M = 2):
 // every buffer is a member, sized at compile time, so Solve/SolveWarm never
 // touch the heap (the LAPACK routines of the robust path work in the member
-// workspace; tests/control/care_test.cc counts malloc calls to prove it).
+// workspace; tests/control/care_warm_test.cc counts malloc calls to prove it).
 // Same mathematics and statuses as the functions above, except that the
 // Newton step's Lyapunov equation is solved as a linear system in the
 // n(n+1)/2 unknowns of the symmetric X (see care.cc), hence N <= 12.
