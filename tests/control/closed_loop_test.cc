@@ -189,7 +189,9 @@ TEST(ClosedLoop, TrajectoryTargetRemovesTheLag) {
       EXPECT_LE(t, h) << name << " channel " << ch;
       if (std::string(name) == "rest_start") continue;
       EXPECT_LT(2 * t, p) << name << " channel " << ch;
-      if (std::string(name) != "fast_reference") EXPECT_LE(t, ch == 0 ? 0.004 : 0.008) << name;
+      if (std::string(name) != "fast_reference") {
+        EXPECT_LE(t, ch == 0 ? 0.004 : 0.008) << name;
+      }
     }
   }
 }
@@ -276,7 +278,9 @@ TEST(ClosedLoop, ExplicitIntegratorMatchesCvodeOnEveryShippedScenario) {
           EXPECT_LE(rel, 0.15) << name << " channel " << ch;
           // The trajectory-aware target keeps the loop away from those
           // crossings' discrete switching: measured <= 6.6e-7 relative.
-          if (!paper) EXPECT_LE(rel, 1e-4) << name << " channel " << ch << " (trajectory)";
+          if (!paper) {
+            EXPECT_LE(rel, 1e-4) << name << " channel " << ch << " (trajectory)";
+          }
         }
       }
     }
