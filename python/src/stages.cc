@@ -160,10 +160,14 @@ std::vector<std::string> PathList(py::handle h, const char* what) {
 }
 
 // "noise": a level (number), "CHANNEL=SIGMA[,...]" (str), a dict channel ->
-// sigma, or a list of those, as the repeatable --noise.
-std::vector<std::string> NoiseItems(py::handle v) {
+// sigma, or a list of those, as the repeatable --noise. "quantization" takes
+// the same forms but a bare number (its steps are per channel, as
+// --quantization CHANNEL=STEP).
+std::vector<std::string> ChannelItems(py::handle v, const std::string& what, bool number_ok) {
   std::vector<std::string> out;
-  if (py::isinstance<py::float_>(v) || (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v))) {
+  const bool number =
+      py::isinstance<py::float_>(v) || (py::isinstance<py::int_>(v) && !py::isinstance<py::bool_>(v));
+  if (number && number_ok) {
     out.push_back(FormatDouble(v.cast<double>()));
   } else if (py::isinstance<py::str>(v)) {
     out.push_back(v.cast<std::string>());
@@ -171,16 +175,16 @@ std::vector<std::string> NoiseItems(py::handle v) {
     std::string item;
     for (auto kv : v.cast<py::dict>()) {
       item += (item.empty() ? "" : ",") + std::string(py::str(kv.first)) + "=" +
-              FormatDouble(FiniteNumber(kv.second, "noise"));
+              FormatDouble(FiniteNumber(kv.second, what.c_str()));
     }
     out.push_back(item);
-  } else if (py::isinstance<py::sequence>(v)) {
+  } else if (!number && py::isinstance<py::sequence>(v)) {
     for (py::handle e : py::list(py::reinterpret_borrow<py::object>(v))) {
-      for (const std::string& s : NoiseItems(e)) out.push_back(s);
+      for (const std::string& s : ChannelItems(e, what, number_ok)) out.push_back(s);
     }
   } else {
-    ThrowValueError("identify: noise: expected a number, 'CHANNEL=SIGMA', a dict or a list, got " +
-                    TypeName(v));
+    ThrowValueError("identify: " + what + ": expected " + (number_ok ? "a number, " : "") + "'CHANNEL=" +
+                    (number_ok ? "SIGMA" : "STEP") + "', a dict or a list, got " + TypeName(v));
   }
   return out;
 }
@@ -226,7 +230,10 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.Get("loss", &a.loss);
   o.Get("loss_scale", &a.loss_scale);
   o.Get("linear_solver", &a.linear_solver);
-  if (o.Has("noise")) a.noise = NoiseItems(kwargs["noise"]);
+  if (o.Has("noise")) a.noise = ChannelItems(kwargs["noise"], "noise", true);
+  if (o.Has("quantization")) {
+    a.quantization = ChannelItems(kwargs["quantization"], "quantization", false);
+  }
   o.GetList("channels", &a.channels);
   o.GetList("fit_offsets", &a.fit_offsets);
   o.Get("init", &a.init);
@@ -234,6 +241,8 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);
   o.Get("identifiability_threshold", &a.threshold);
   o.Get("x0_window", &a.x0_window);
+  o.Get("prediction_horizon", &a.prediction_horizon);
+  o.GetInt("residual_lags", &a.residual_lags);
   o.Get("map", &a.map);
   o.Get("out", &a.out);
   o.Get("report", &a.report);
@@ -275,6 +284,7 @@ py::dict Validate(py::handle model, py::handle controller, py::handle scenarios,
   o.Get("out", &a.out);
   o.Get("plots", &plots);
   o.Get("accurate", &a.accurate);
+  if (o.Has("estimator")) a.estimator = ControllerPath(kwargs["estimator"], "estimator", tmp);
   o.Get("recorded", &a.recorded);
   o.Get("map", &a.map);
   o.Get("quiet", &a.quiet);
@@ -351,7 +361,8 @@ void BindStages(py::module_& m) {
         }, py::arg("model"), py::arg("controller"), py::arg("scenarios"),
         "`trms validate` (apps/stages.h RunValidate): the dict of its report.json. Options "
         "are its flags: plant, baseline, monte_carlo, report_from, seed, threads, accurate, "
-        "recorded (a log, CSV or .mat, of the controller on the rig: the dict's `recorded`), "
+        "estimator (a controller file or ControllerConfig whose `estimator` runs on measured "
+        "scenarios, as --estimator), recorded (a log, CSV or .mat, of the controller on the rig: the dict's `recorded`), "
         "map (its .mat columns), out (the folder; default: a temporary one), plots (False), "
         "quiet (True).");
   m.def("tune", [](py::handle model, py::handle controller, py::handle scenarios, py::kwargs kw) {

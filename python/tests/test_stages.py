@@ -86,6 +86,16 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
      ["identify", "--loss", "square"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, fit_offsets=["alpha_v", "omega_m"]),
      ["identify", "--fit-offsets", "alpha_v,omega_m"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, quantization={"alpha_v": -1}),
+     ["identify", "--quantization", "alpha_v=-1"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, quantization="nonsense=0.003"),
+     ["identify", "--quantization", "nonsense=0.003"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, prediction_horizon=-1),
+     ["identify", "--prediction-horizon", "-1"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, residual_lags=0),
+     ["identify", "--residual-lags", "0"]),
+    (lambda t, c: trms.validate(t, c, data("scenarios/fig4.yaml"), estimator=c),
+     ["validate", "--estimator", "CONTROLLER"]),
 ])
 def test_bad_options_raise_the_clis_message(tmp_path, table1, default_controller, call, flags):
     with pytest.raises(ValueError) as e:
@@ -98,7 +108,36 @@ def test_bad_options_raise_the_clis_message(tmp_path, table1, default_controller
         base = [stage, "--model", table1, "--controller", default_controller,
                 "--scenario", data("scenarios/fig4.yaml"), "--out",
                 tmp_path / ("v" if stage == "validate" else "t.yaml")]
-    assert str(e.value) == cli_error(*base, *flags[1:])
+    rest = [default_controller if f == "CONTROLLER" else f for f in flags[1:]]
+    assert str(e.value) == cli_error(*base, *rest)
+
+
+def test_validate_with_an_estimator_equals_the_cli_report(tmp_path, table1, default_controller):
+    scenario = data("scenarios/encoders.yaml")
+    encoders = data("controllers/encoders.yaml")
+    run_cli("validate", "--model", table1, "--controller", default_controller,
+            "--estimator", encoders, "--scenario", scenario, "--out", tmp_path / "cli",
+            "--no-plots", "--quiet", "--threads", "1")
+    cli = load_json(tmp_path / "cli" / "report.json")
+    assert cli["estimator"] == encoders
+    py = trms.validate(table1, default_controller, scenario, estimator=encoders, threads=1)
+    assert without_timing(py) == without_timing(cli)
+    # From a ControllerConfig object: the same loops (the file is a temporary copy).
+    cfg = trms.load_controller(encoders)
+    from_object = trms.validate(table1, default_controller, scenario, estimator=cfg, threads=1)
+    assert without_timing(from_object["scenarios"]) == without_timing(py["scenarios"])
+
+
+def test_identify_quantization_and_prediction_options(tmp_path, table1):
+    log = data("logs/train_prbs.csv")
+    flags = ["--quantization", "alpha_v=0.00307,alpha_h=0.00307", "--prediction-horizon", "0.5",
+             "--residual-lags", "10", "--max-iterations", "3"]
+    run_cli("identify", "--params", table1, "--log", log, *flags, "--out", tmp_path / "fit.yaml",
+            "--report", tmp_path / "report.json", "--quiet")
+    cli = load_json(tmp_path / "report.json")
+    r = trms.identify(log, table1, quantization={"alpha_v": 0.00307, "alpha_h": 0.00307},
+                      prediction_horizon=0.5, residual_lags=10, max_iterations=3)
+    assert without_timing(r.report) == without_timing(cli)
 
 
 def test_unknown_and_mistyped_options(table1, default_controller):

@@ -71,8 +71,10 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
     channels, fit_offsets (["alpha_v", "alpha_h"]: per-log encoder offsets,
     report["offsets"]), init ("params" or "auto"), auto_fix, auto_fix_rounds,
-    identifiability_threshold, x0_window, map (the columns of .mat logs, as
-    --map), out (FIT.yaml; default: a temporary file), report, plots, quiet
+    identifiability_threshold, x0_window, prediction_horizon (seconds, as
+    --prediction-horizon), residual_lags, quantization ({"alpha_v": 0.00307}
+    or "alpha_v=0.00307,...": the encoder step per channel, as
+    --quantization), map (the columns of .mat logs, as --map), out (FIT.yaml; default: a temporary file), report, plots, quiet
     (True). A log may be a CSV or a MATLAB .mat file."""
     r = _trms._identify(logs, params, list(validate) if not isinstance(validate, str)
                         else [validate], dict(options))
