@@ -198,8 +198,9 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
   // The tested controller per scenario: with options.estimator on the
   // scenarios that measure only some channels.
   std::vector<ControllerConfig> tested(scenarios.size(), config);
+  bool estimator_used = false;
+  ControllerConfig measured = config;
   if (options.estimator) {
-    ControllerConfig measured = config;
     measured.estimator = *options.estimator;
     std::string why;
     if (!measured.IsValid(&why)) {
@@ -208,14 +209,17 @@ ValidationReport RunValidation(const Parameters& model, const ControllerConfig& 
                        ": " + why);
     }
     for (size_t s = 0; s < scenarios.size(); ++s) {
-      if (scenarios[s].measurement.enabled) tested[s] = measured;
+      if (scenarios[s].measurement.enabled) {
+        tested[s] = measured;
+        estimator_used = true;
+      }
     }
   }
-  // Controllers are built once here so a bad config fails before any run.
+  // Controllers are built once here so a bad config fails before any run
+  // (the tested one, and the one with options.estimator if a scenario uses
+  // it: every measured scenario gets the same).
   MakeController(config, model);
-  for (size_t s = 0; s < scenarios.size(); ++s) {
-    if (scenarios[s].measurement.enabled) MakeController(tested[s], model);
-  }
+  if (estimator_used) MakeController(measured, model);
   if (with_baseline) {
     try {
       MakeController(baseline, model);
