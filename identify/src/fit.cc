@@ -1632,32 +1632,20 @@ InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,
   size_t k_end = 1;
   while (k_end + 1 < log.size() && log.t[k_end] - log.t[0] < window_seconds) ++k_end;
   pl.bounds = {0, k_end};
-  std::array<double, kNumParameters> scale{}, theta{};
+  std::array<double, kNumParameters> scale{};
   scale.fill(1.0);
   const std::array<bool, kNumParameters> linear{};
   const ThetaLayout layout = MakeLayout({}, p);  // every parameter a constant
   SegmentData d = MakeSegment(pl, 0, o, scale, linear, layout);
   d.measure_last = true;
   d.continuity = false;
-  ceres::Problem problem;
-  double x0[kNx];
-  for (int i = 0; i < kNx; ++i) x0[i] = out.x0(i);
-  problem.AddResidualBlock(new ShootingSegmentCost(d), nullptr, x0, theta.data());
-  problem.SetParameterBlockConstant(theta.data());
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
-  so.logging_type = ceres::SILENT;
-  so.function_tolerance = 1e-10;
-  so.parameter_tolerance = 1e-10;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (summary.termination_type != ceres::CONVERGENCE) {
+  const SegmentStateFit fit = FitSegmentState(d, out.x0, 100);
+  if (!fit.converged) {
     out.message = "initial state fit on the first " + Fmt(log.t[k_end] - log.t[0]) +
-                  " s did not converge: " + summary.message;
+                  " s did not converge: " + fit.message;
     return out;
   }
-  for (int i = 0; i < kNx; ++i) out.x0(i) = x0[i];
+  out.x0 = fit.x;
   out.ok = true;
   return out;
 }

@@ -6,7 +6,6 @@
 #include <limits>
 #include <memory>
 
-#include <ceres/ceres.h>
 
 #include "trms/excitation.h"
 #include "trms/fit.h"
@@ -127,19 +126,6 @@ bool PredictionOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// The measurement residuals of one segment as a function of its initial state
-// alone (the parameters are constants of `data`: every slot -1), so the Jet
-// carries 6 directions.
-struct StateOnlyFunctor {
-  explicit StateOnlyFunctor(const SegmentData& d) : segment(d) {}
-  template <typename T>
-  bool operator()(const T* s, T* residuals) const {
-    const T* no_theta = nullptr;  // never read: every parameter is a constant
-    return segment(s, no_theta, residuals);
-  }
-  SegmentFunctor segment;
-};
-
 // Least-squares fit of the state at t[k_begin] on the samples
 // k_begin .. k_end - 1 (parameters fixed), from `guess`. False when the model
 // cannot be evaluated from the guess or Ceres fails.
@@ -149,26 +135,10 @@ bool FitPastState(const SegmentData& base, size_t k_begin, size_t k_end, StateVe
   d.k_end = k_end;
   d.measure_last = false;
   d.continuity = false;
-  auto* cost = new ceres::AutoDiffCostFunction<StateOnlyFunctor, ceres::DYNAMIC, kNx>(
-      new StateOnlyFunctor(d), d.NumMeasurementResiduals());
-  ceres::Problem problem;
-  double x[kNx];
-  for (int i = 0; i < kNx; ++i) x[i] = (*s)(i);
-  problem.AddResidualBlock(cost, nullptr, x);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 50;
-  so.logging_type = ceres::SILENT;
-  so.function_tolerance = 1e-10;
-  so.parameter_tolerance = 1e-10;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (summary.termination_type == ceres::FAILURE || !(summary.final_cost <= summary.initial_cost) ||
-      summary.iterations.empty()) {
-    return false;
-  }
-  for (int i = 0; i < kNx; ++i) (*s)(i) = x[i];
-  return s->allFinite();
+  const SegmentStateFit fit = FitSegmentState(d, *s, 50);
+  if (!fit.improved) return false;
+  *s = fit.x;
+  return true;
 }
 
 }  // namespace

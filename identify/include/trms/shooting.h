@@ -206,4 +206,17 @@ class ShootingSegmentCost final : public ceres::CostFunction {
   std::array<double, kNx> inv_sigma_continuity_{};
 };
 
+// The least-squares fit of a segment's initial state alone, every parameter a
+// constant of `data` (slot -1 for all): the Jets carry the 6 state
+// directions only. Used for the initial states of held-out logs
+// (EstimateInitialState) and the k-step prediction's restarts (PredictKStep).
+struct SegmentStateFit {
+  StateVector x = StateVector::Zero();  // the solved state (the guess if no step was taken)
+  bool converged = false;  // Ceres reports CONVERGENCE
+  bool improved = false;   // no FAILURE, at least one iteration, cost not above the start's
+  std::string message;     // Ceres' summary message
+};
+SegmentStateFit FitSegmentState(const SegmentData& data, const StateVector& guess,
+                                int max_iterations);
+
 }  // namespace trms
