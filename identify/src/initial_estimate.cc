@@ -13,6 +13,8 @@
 #include "trms/io.h"
 #include "trms/model.h"
 
+#include "equation_error.h"
+
 namespace trms {
 
 bool InitialEstimateOptions::IsValid(std::string* why) const {
@@ -29,15 +31,7 @@ bool InitialEstimateOptions::IsValid(std::string* why) const {
 
 namespace {
 
-// One sample of the regression: the smoothed state, its accelerations
-// (ddalpha_v, ddalpha_h, domega_m, domega_t), the smoothed input and
-// disturbance.
-struct Sample {
-  StateVector x = StateVector::Zero();
-  Eigen::Vector4d acc = Eigen::Vector4d::Zero();
-  InputVector u = InputVector::Zero();
-  DisturbanceVector d = DisturbanceVector::Zero();
-};
+using Sample = EquationErrorSample;
 
 // Gaussian kernel smoothing, value and derivative of the same estimator:
 //   v(t) = sum_j w_j(t) y_j / sum_j w_j(t),  w_j(t) = exp(-(t - s_j)^2 / (2 sigma^2)),
@@ -156,60 +150,6 @@ std::vector<Sample> LogSamples(const Log& log, const std::string& name, double s
   return out;
 }
 
-// The weighted acceleration errors w_r (a_{k,r} - f_acc,r(x_k, u_k, d_k, p))
-// of a chunk of samples. Coordinates: p_i = scale_i exp(theta_i) for a
-// positive parameter (log_scale_i), p_i = scale_i theta_i for a signed one;
-// theta holds all kNumParameters (the fixed ones held by a SubsetManifold).
-class EquationErrorFunctor {
- public:
-  EquationErrorFunctor(const Sample* samples, size_t count, const Parameters& base,
-                       const std::array<double, kNumParameters>& scale,
-                       const std::array<bool, kNumParameters>& log_scale,
-                       const std::array<double, 4>& weight, bool torque_form)
-      : samples_(samples), count_(count), base_(base), scale_(scale), log_scale_(log_scale),
-        weight_(weight), torque_form_(torque_form) {}
-
-  template <typename T>
-  bool operator()(const T* theta, T* residuals) const {
-    using std::exp;
-    ParameterSet<T> p;
-    p.structure = base_.structure;
-    Parameters value;
-    value.structure = base_.structure;
-    for (int i = 0; i < kNumParameters; ++i) {
-      p[i] = log_scale_[i] ? T(scale_[i]) * exp(theta[i]) : T(scale_[i]) * theta[i];
-      value[i] = ScalarValue(p[i]);
-    }
-    // Outside the physical domain (M not positive definite at some pitch):
-    // Ceres rejects the step, so the start is always a valid parameter set.
-    if (!ValidateParameters(value).empty()) return false;
-    const TrmsModel model;
-    for (size_t k = 0; k < count_; ++k) {
-      const Sample& s = samples_[k];
-      T x[kNx], u[kNu], d[kNd], xdot[kNx];
-      for (int i = 0; i < kNx; ++i) x[i] = T(s.x(i));
-      for (int j = 0; j < kNu; ++j) u[j] = T(s.u(j));
-      for (int j = 0; j < kNd; ++j) d[j] = T(s.d(j));
-      if (!model(x, u, d, p, xdot)) return false;
-      Eigen::Matrix<T, 4, 1> e;
-      for (int r = 0; r < 4; ++r) e(r) = T(s.acc(r)) - xdot[2 + r];
-      // M (a - f_acc) = M a - (I - N): linear in the constants.
-      if (torque_form_) e = (MassMatrix(T(s.x(kAlphaV)), p) * e).eval();
-      for (int r = 0; r < 4; ++r) residuals[4 * k + r] = T(weight_[r]) * e(r);
-    }
-    return true;
-  }
-
- private:
-  const Sample* samples_;
-  size_t count_;
-  Parameters base_;
-  std::array<double, kNumParameters> scale_;
-  std::array<bool, kNumParameters> log_scale_;
-  std::array<double, 4> weight_;
-  bool torque_form_;
-};
-
 constexpr size_t kChunk = 64;
 
 
@@ -236,10 +176,9 @@ PassResult SolvePass(const std::vector<Sample>& samples, const Parameters& base,
   ceres::Problem problem(po);
   for (size_t b = 0; b < samples.size(); b += kChunk) {
     const size_t count = std::min(kChunk, samples.size() - b);
-    auto* cost = new ceres::AutoDiffCostFunction<EquationErrorFunctor, ceres::DYNAMIC,
-                                                 kNumParameters>(
-        new EquationErrorFunctor(&samples[b], count, base, scale, log_scale, weight, torque_form),
-        static_cast<int>(4 * count));
+    auto* cost =
+        new EquationErrorCost(&samples[b], count, base, scale, log_scale, spec.free, weight,
+                              torque_form);
     problem.AddResidualBlock(cost, nullptr, out.theta.data());
   }
   std::vector<int> held;

@@ -14,7 +14,11 @@
 // but for two products (kg kfv, Cc ah0): a linear least-squares problem in
 // almost all of them, solved by Ceres (Levenberg-Marquardt in linear
 // coordinates p_i = scale_i theta_i, the bounds of the spec, the physical
-// domain) from any start; it needs no good start, only a valid one.
+// domain) from any start; it needs no good start, only a valid one. The
+// residuals are the model in doubles; the Jacobian is autodiff of the model's
+// two sides M a - (I - N) (TrmsModel::Sides, in Jets of the free constants
+// only) and, for the acceleration form below, one 4 x 4 solve by M (the
+// implicit function theorem; identify/src/equation_error.h).
 //
 // Derivatives. Every measured channel is smoothed by a Gaussian kernel
 // (smoothing_sigma), value and slope of one estimator; unmeasured rates are

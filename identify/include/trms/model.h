@@ -113,6 +113,35 @@ struct TrmsModel {
   // Table I's model exactly: the structural parameters are not read.
   template <typename T>
   bool operator()(const T* x, const T* u, const T* d, const ParameterSet<T>& p, T* xdot) const {
+    Eigen::Matrix<T, 4, 4> M;
+    Eigen::Matrix<T, 4, 1> rhs;
+    T ratio2;
+    Sides(x, u, d, p, &M, &rhs, &ratio2);
+
+    // M is SPD over the valid domain: solve by Cholesky, never invert.
+    Eigen::Matrix<T, 4, 1> acc;
+    if (!SolveSpd4(M, rhs, &acc)) return false;
+
+    xdot[0] = x[kDAlphaV];
+    xdot[1] = x[kDAlphaH];
+    xdot[2] = acc(0);
+    xdot[3] = acc(1);
+    xdot[4] = acc(2);
+    xdot[5] = acc(3);
+    for (int i = 0; i < kNx; ++i) {
+      if (!IsFiniteScalar(xdot[i])) return false;
+    }
+    return ratio2 < T(1);
+  }
+
+  // The two sides of the model's equation M(q) a = I(x, u, d) - N(q, qdot):
+  // M, rhs = I - N, and the ground effect's (r_mr / (4 (H + lm sin alpha_v)))^2
+  // (the model's domain: < 1). operator() solves it for a; --init auto
+  // (initial_estimate) differentiates the equation error M a - rhs, which is
+  // linear in most constants, without the solve.
+  template <typename T>
+  void Sides(const T* x, const T* u, const T* d, const ParameterSet<T>& p, Eigen::Matrix<T, 4, 4>* M,
+             Eigen::Matrix<T, 4, 1>* rhs_out, T* ratio2) const {
     using std::abs;
     using std::cos;
     using std::sin;
@@ -124,7 +153,7 @@ struct TrmsModel {
     const T wm = x[kOmegaM];
     const T wt = x[kOmegaT];
 
-    const Eigen::Matrix<T, 4, 4> M = MassMatrixSinCos(s, c, p);
+    *M = MassMatrixSinCos(s, c, p);
 
     // Coriolis/centrifugal and gravity terms N(q, qdot). c31 uses dalpha_h
     // (docs/model.md [fix]).
@@ -154,28 +183,14 @@ struct TrmsModel {
     const T tau_m = volts ? T(p.kum * u[0]) : u[0];
     const T tau_t = volts ? T(p.kut * u[1]) : u[1];
 
-    Eigen::Matrix<T, 4, 1> rhs;
+    Eigen::Matrix<T, 4, 1>& rhs = *rhs_out;
     rhs(0) = Tm - ktt * wt2 - p.Bv * dv - p.Fv * tanh(dv / p.eps_f) - p.kg * Tm * dh * c +
              d[0] - (c12 * dh + p.b2 * s + p.b1 * c);
     rhs(1) = p.lt * kfh * wt2 * c - ktm * wm2 * c - p.Bh * dh - p.Fh * tanh(dh / p.eps_f) -
              p.Cc * (x[kAlphaH] - p.ah0) + d[1] - c21 * dv;
     rhs(2) = tau_m - ktv * wm2 - p.Bmr * wm - c31 * dv;
     rhs(3) = tau_t - kth * wt2 - p.Btr * wt;
-
-    // M is SPD over the valid domain: solve by Cholesky, never invert.
-    Eigen::Matrix<T, 4, 1> acc;
-    if (!SolveSpd4(M, rhs, &acc)) return false;
-
-    xdot[0] = dv;
-    xdot[1] = dh;
-    xdot[2] = acc(0);
-    xdot[3] = acc(1);
-    xdot[4] = acc(2);
-    xdot[5] = acc(3);
-    for (int i = 0; i < kNx; ++i) {
-      if (!IsFiniteScalar(xdot[i])) return false;
-    }
-    return ratio * ratio < T(1);
+    *ratio2 = ratio * ratio;
   }
 
  private:
