@@ -111,6 +111,10 @@ std::string EstimatorInvalid(const EstimatorConfig& e) {
       return std::string("estimator.measurement_noise.") + StateName(i) + " = " +
              FormatDouble(e.measurement_noise(i)) + ": must be in (0, 1e6]";
     }
+    if (!(e.quantization_step(i) >= 0 && e.quantization_step(i) <= 1e6)) {
+      return std::string("estimator.quantization.step.") + StateName(i) + " = " +
+             FormatDouble(e.quantization_step(i)) + ": must be in [0, 1e6]";
+    }
   }
   return "";
 }
@@ -152,11 +156,55 @@ void ReadNamedNumbers(const std::string& path, const YAML::Node& node, const std
   if (!missing.empty()) throw InputError(YamlWhere(path, node) + ": " + key + ": missing " + missing);
 }
 
+// estimator.quantization: {counts_per_rev: N} (a step of 2 pi / N on the
+// measured angles) or {step: {CHANNEL: size}} (measured channels only).
+void ReadEstimatorQuantization(const std::string& path, const YAML::Node& q, EstimatorConfig* e) {
+  if (!q.IsMap()) {
+    throw InputError(YamlWhere(path, q) +
+                     ": estimator.quantization: expected a map {counts_per_rev: N} or {step: {...}}");
+  }
+  YamlRejectUnknownKeys(path, q, {"counts_per_rev", "step"}, "estimator.quantization");
+  if (q["counts_per_rev"] && q["step"]) {
+    throw InputError(YamlWhere(path, q) +
+                     ": estimator.quantization: give counts_per_rev or step, not both");
+  }
+  if (const YAML::Node cpr = q["counts_per_rev"]) {
+    const double n = YamlNumber(path, cpr, "estimator.quantization.counts_per_rev");
+    if (!(n >= 1 && n <= 1e9 && n == std::floor(n))) {
+      throw InputError(YamlWhere(path, cpr) + ": estimator.quantization.counts_per_rev = " +
+                       FormatDouble(n) + ": must be an integer in [1, 1e9]");
+    }
+    bool any = false;
+    for (int i : e->measured) {
+      if (i != kAlphaV && i != kAlphaH) continue;
+      e->quantization_step(i) = 2.0 * 3.141592653589793 / n;
+      any = true;
+    }
+    if (!any) {
+      throw InputError(YamlWhere(path, cpr) +
+                       ": estimator.quantization.counts_per_rev: no angle (alpha_v, alpha_h) is "
+                       "measured; give step: {CHANNEL: size}");
+    }
+  }
+  if (const YAML::Node st = q["step"]) {
+    Eigen::Matrix<double, kNz, 1> v = Eigen::Matrix<double, kNz, 1>::Zero();
+    ReadNamedNumbers(path, st, "estimator.quantization.step", kNx, {}, &v);
+    for (int i = 0; i < kNx; ++i) {
+      if (v(i) != 0 && std::find(e->measured.begin(), e->measured.end(), i) == e->measured.end()) {
+        throw InputError(YamlWhere(path, st) + ": estimator.quantization.step." + StateName(i) +
+                         ": not a measured channel");
+      }
+    }
+    e->quantization_step = v.head<kNx>();
+  }
+}
+
 EstimatorConfig ReadEstimator(const std::string& path, const YAML::Node& node) {
   EstimatorConfig e;
   if (!node.IsMap()) throw InputError(YamlWhere(path, node) + ": estimator: expected a map");
   YamlRejectUnknownKeys(path, node,
-                        {"type", "measured", "process_noise", "measurement_noise", "initial_std"},
+                        {"type", "measured", "process_noise", "measurement_noise", "initial_std",
+                         "quantization"},
                         "estimator");
   const YAML::Node type = node["type"];
   const std::string text = type && type.IsScalar() ? type.Scalar() : "";
@@ -202,6 +250,7 @@ EstimatorConfig ReadEstimator(const std::string& path, const YAML::Node& node) {
   if (node["initial_std"]) {
     ReadNamedNumbers(path, node["initial_std"], "estimator.initial_std", kNz, {}, &e.initial_std);
   }
+  if (const YAML::Node q = node["quantization"]) ReadEstimatorQuantization(path, q, &e);
   const std::string why = EstimatorInvalid(e);
   if (!why.empty()) throw InputError(YamlWhere(path, node) + ": " + why);
   return e;
@@ -475,6 +524,15 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
         << "   # std dev per sqrt(s)\n";
     out << "  measurement_noise: " << NamedNumbersText(r, measured) << "   # std dev\n";
     out << "  initial_std: " << NamedNumbersText(e.initial_std, all) << "\n";
+    if ((e.quantization_step.array() > 0).any()) {
+      Eigen::Matrix<double, kNz, 1> q = Eigen::Matrix<double, kNz, 1>::Zero();
+      q.head<kNx>() = e.quantization_step;
+      std::vector<int> quantized;
+      for (int i : measured) {
+        if (q(i) > 0) quantized.push_back(i);
+      }
+      out << "  quantization: {step: " << NamedNumbersText(q, quantized) << "}   # [rad]\n";
+    }
   }
   WriteFileAtomically(path, out.str());
 }

@@ -61,6 +61,53 @@ void Ekf::Reset(const StateVector& x0) {
   failures_ = 0;
 }
 
+void Ekf::UpdateGaussian(int i, double y, double r2) {
+  const double s = P_(i, i) + r2;
+  if (!(s > 0)) return;  // an exact measurement of an exactly known channel
+  const AugmentedVector K = P_.col(i) / s;
+  z_ += K * (y - z_(i));
+  // Joseph form (I - K h') P (I - K h')' + K r2 K' with h = e_i, written out:
+  // P - K P_i' - P_i K' + (P_ii + r2) K K'.
+  const AugmentedVector Pi = P_.col(i);
+  P_ += -K * Pi.transpose() - Pi * K.transpose() + s * K * K.transpose();
+}
+
+bool Ekf::UpdateQuantized(int i, double y, double r2, double q) {
+  // u = z_i + v ~ N(m, s) under the prediction; the encoder reports that u
+  // lies in the cell [y - q/2, y + q/2]. The posterior of u is that normal
+  // truncated to the cell (mean m + sd mu_t, variance s v_t); z and u are
+  // jointly normal, so E[z | u] = z + K (u - m), Cov[z | u] = P - s K K'
+  // with K = P_i / s, and averaging over u's posterior gives
+  //   z += K sd mu_t,   P += s (v_t - 1) K K'.
+  // (Assumed density filtering: the moments of the exact posterior.)
+  const double s = P_(i, i) + r2;
+  if (!(s > 0)) return false;
+  const double sd = std::sqrt(s);
+  const double m = z_(i);
+  const double a = (y - 0.5 * q - m) / sd, b = (y + 0.5 * q - m) / sd;
+  // Z = Phi(b) - Phi(a) from the tail on the cell's side, free of cancellation.
+  constexpr double kSqrtHalf = 0.7071067811865476;
+  double Z;
+  if (a > 0) {
+    Z = 0.5 * (std::erfc(a * kSqrtHalf) - std::erfc(b * kSqrtHalf));
+  } else if (b < 0) {
+    Z = 0.5 * (std::erfc(-b * kSqrtHalf) - std::erfc(-a * kSqrtHalf));
+  } else {
+    Z = 1.0 - 0.5 * (std::erfc(-a * kSqrtHalf) + std::erfc(b * kSqrtHalf));
+  }
+  if (!(Z > 1e-9)) return false;
+  constexpr double kInvSqrt2Pi = 0.3989422804014327;
+  const double pa = kInvSqrt2Pi * std::exp(-0.5 * a * a), pb = kInvSqrt2Pi * std::exp(-0.5 * b * b);
+  const double mu_t = (pa - pb) / Z;
+  double v_t = 1.0 + (a * pa - b * pb) / Z - mu_t * mu_t;
+  if (!(v_t > 0 && std::isfinite(mu_t))) return false;
+  if (v_t > 1.0) v_t = 1.0;  // rounding: truncation never adds variance
+  const AugmentedVector K = P_.col(i) / s;
+  z_ += K * (sd * mu_t);
+  P_ += (s * (v_t - 1.0)) * K * K.transpose();
+  return true;
+}
+
 MeasurementVector Ekf::Select(const StateVector& x) const {
   MeasurementVector y(num_measured());
   for (int j = 0; j < num_measured(); ++j) y(j) = x(config_.measured[static_cast<size_t>(j)]);
@@ -72,14 +119,12 @@ void Ekf::Update(const MeasurementVector& y) {
   for (int j = 0; j < num_measured(); ++j) {
     const int i = config_.measured[static_cast<size_t>(j)];
     const double r2 = config_.measurement_noise(i) * config_.measurement_noise(i);
-    const double s = P_(i, i) + r2;
-    if (!(s > 0)) continue;  // an exact measurement of an exactly known channel
-    const AugmentedVector K = P_.col(i) / s;
-    z_ += K * (y(j) - z_(i));
-    // Joseph form (I - K h') P (I - K h')' + K r2 K' with h = e_i, written out:
-    // P - K P_i' - P_i K' + (P_ii + r2) K K'.
-    const AugmentedVector Pi = P_.col(i);
-    P_ += -K * Pi.transpose() - Pi * K.transpose() + s * K * K.transpose();
+    const double q = config_.quantization_step(i);
+    if (q > 0 && UpdateQuantized(i, y(j), r2, q)) continue;
+    // Unquantised, or the prediction lies so far from the reported cell that
+    // the truncation is numerically empty: the Gaussian update with the
+    // quantisation's variance q^2/12 added.
+    UpdateGaussian(i, y(j), r2 + q * q / 12.0);
   }
   P_ = (0.5 * (P_ + P_.transpose())).eval();
   x_updated_ = z_.head<kNx>();

@@ -22,21 +22,27 @@ reference_filter: 0.2  # [s]
 estimator:
   type: ekf
   measured: [alpha_v, alpha_h]
-  # Std dev of the process noise per sqrt(s): small on the angles (the model
+  # Std dev of the process noise per sqrt(s): tiny on the angles (the model
   # integrates the rates exactly), larger on the rates and rotor speeds (model
   # error), and on the disturbance torques d_v, d_h [N m/sqrt(s)], estimated
   # as random walks (fig4's disturbances are sines of 4 and 2 mN m).
-  # Chosen on data/scenarios/encoders.yaml by a 36-point sweep (measurement
-  # noise 9e-4..3.6e-3, rate noise 0.001..0.03, d_v 0.001..0.004) with the
-  # main job's tuned controller (`trms validate --estimator`; README), RMSE
-  # after transient with the EKF / on the full state: tuned 1.63 / 1.40
-  # (measurement_noise 1.8e-3: 1.96 / 1.31), this file's own weights 1.17 /
-  # 1.20 (1.8e-3: 1.20 / 1.11; without d: 2.56 / 2.65).
-  process_noise: {alpha_v: 1e-4, alpha_h: 1e-4, dalpha_v: 0.003, dalpha_h: 0.003,
-                  omega_m: 0.3, omega_t: 0.3, d_v: 0.002, d_h: 0.001}
-  # The white-noise equivalent of a 2048-count encoder's quantisation,
-  # (2 pi/2048)/sqrt(12) = 8.86e-4 rad, rounded up.
-  measurement_noise: {alpha_v: 9e-4, alpha_h: 9e-4}
+  # Measured on data/scenarios/encoders.yaml (`trms validate`, README "State
+  # estimation"), RMSE after transient with the EKF / on the full state,
+  # pitch / yaw: the main job's tuned controller (`--estimator`) 1.55 / 1.24,
+  # this file's own weights 1.09 / 1.06. Chosen by a 30-point sweep with the
+  # quantised update and the tuned controller (measurement noise 1e-5..6e-4,
+  # angle noise 1e-6..1e-3, rate noise 3e-4..0.03, rotor speed 0.1..3, d_v
+  # 0.0014..0.004): its pitch ratio 1.54..2.64, ragged (one setting changed
+  # by 1.5x moves it by 3 to 12 %); none reached 1.5. The earlier setting (no quantization, measurement noise
+  # 9e-4, angle noise 1e-4, rotor speed 0.3) gave 1.63 / 1.40 and 1.17 / 1.20.
+  process_noise: {alpha_v: 1e-6, alpha_h: 1e-6, dalpha_v: 0.003, dalpha_h: 0.003,
+                  omega_m: 1, omega_t: 1, d_v: 0.002, d_h: 0.001}
+  # The encoders' rounding (2048 counts/rev, a step of 2 pi/2048 = 3.07
+  # mrad): the quantised update (estimator.h) keeps the prediction where the
+  # model puts it inside the reported count's cell. measurement_noise is then
+  # only a small extra noise on top of the rounding.
+  measurement_noise: {alpha_v: 1e-4, alpha_h: 1e-4}
+  quantization: {counts_per_rev: 2048}
   # The estimate starts from the scenario's x0 (the rig's known start).
   initial_std: {alpha_v: 0.01, alpha_h: 0.01, dalpha_v: 0.1, dalpha_h: 0.1, omega_m: 10,
                 omega_t: 10, d_v: 0.005, d_h: 0.005}

@@ -55,8 +55,8 @@ ControllerConfig ConfigOf(py::handle h, const std::string& what) {
 }
 
 // ControllerConfig.estimator as a dict with the controller file's keys
-// (type, measured, process_noise, measurement_noise, initial_std), names
-// as in the file.
+// (type, measured, process_noise, measurement_noise, initial_std,
+// quantization as {"step": {channel: size}} when any), names as in the file.
 py::dict EstimatorToDict(const EstimatorConfig& e) {
   py::dict d;
   d["type"] = EstimatorTypeName(e.type);
@@ -72,6 +72,15 @@ py::dict EstimatorToDict(const EstimatorConfig& e) {
   d["process_noise"] = pn;
   d["measurement_noise"] = mn;
   d["initial_std"] = is;
+  py::dict qs;
+  for (int i : e.measured) {
+    if (e.quantization_step(i) > 0) qs[StateName(i)] = e.quantization_step(i);
+  }
+  if (py::len(qs) > 0) {
+    py::dict q;
+    q["step"] = qs;
+    d["quantization"] = q;
+  }
   return d;
 }
 
@@ -109,9 +118,31 @@ EstimatorConfig EstimatorFromDict(py::handle h) {
         else if (key == "process_noise") e.process_noise(AugmentedIndex(name, kNz, key)) = x;
         else e.initial_std(AugmentedIndex(name, kNz, key)) = x;
       }
+    } else if (key == "quantization") {
+      // {"step": {channel: size}} (EstimatorToDict's form) or {"counts_per_rev": N}.
+      if (!py::isinstance<py::dict>(v)) ThrowValueError("estimator.quantization: expected a dict");
+      for (const auto& [qk, qv] : v.cast<py::dict>()) {
+        const std::string qkey = py::str(qk);
+        if (qkey == "counts_per_rev") {
+          const double n = FiniteNumber(qv, "estimator.quantization.counts_per_rev");
+          if (!(n >= 1)) ThrowValueError("estimator.quantization.counts_per_rev: must be >= 1");
+          e.quantization_step(kAlphaV) = e.quantization_step(kAlphaH) = 2.0 * 3.141592653589793 / n;
+        } else if (qkey == "step") {
+          if (!py::isinstance<py::dict>(qv)) ThrowValueError("estimator.quantization.step: expected a dict");
+          for (const auto& [ck, cv] : qv.cast<py::dict>()) {
+            const std::string name = py::str(ck);
+            e.quantization_step(AugmentedIndex(name, kNx, "quantization.step")) =
+                FiniteNumber(cv, "estimator.quantization.step." + name);
+          }
+        } else {
+          ThrowValueError("estimator.quantization: unknown key '" + qkey +
+                          "' (expected counts_per_rev or step)");
+        }
+      }
     } else {
       ThrowValueError("estimator: unknown key '" + key +
-                      "' (expected type, measured, process_noise, measurement_noise, initial_std)");
+                      "' (expected type, measured, process_noise, measurement_noise, initial_std, "
+                      "quantization)");
     }
   }
   return e;
@@ -317,6 +348,8 @@ py::dict ClosedLoop(py::handle scenario_in, PyController& c, py::handle plant_in
   out["R"] = R;
   out["events"] = events;
   out["counts"] = CountsToDict(r.counts);
+  // With an estimator: x^ at every sample (the estimate the controller used).
+  if (!r.x_hat.empty()) out["x_hat"] = ToArray2(r.x_hat);
   return out;
 }
 

@@ -79,7 +79,9 @@ def test_controller_config_estimator_as_a_dict():
     enc = trms.load_controller(data("controllers/encoders.yaml"))
     est = enc.estimator
     assert est["type"] == "ekf" and est["measured"] == ["alpha_v", "alpha_h"]
-    assert est["measurement_noise"] == {"alpha_v": 9e-4, "alpha_h": 9e-4}
+    assert est["measurement_noise"] == {"alpha_v": 1e-4, "alpha_h": 1e-4}
+    q = 2 * math.pi / 2048
+    assert est["quantization"] == {"step": {"alpha_v": q, "alpha_h": q}}
     assert set(est["process_noise"]) == {"alpha_v", "alpha_h", "dalpha_v", "dalpha_h",
                                          "omega_m", "omega_t", "d_v", "d_h"}
     full = trms.load_controller(data("controllers/default.yaml"))
@@ -103,6 +105,10 @@ def test_controller_config_estimator_as_a_dict():
         full.estimator = {"type": "ukf"}
     with pytest.raises(ValueError, match="measurement_noise.alpha_v"):
         full.estimator = {"measurement_noise": {"alpha_v": math.nan}}
+    with pytest.raises(ValueError, match="estimator.quantization: unknown key 'bits'"):
+        full.estimator = {"type": "ekf", "quantization": {"bits": 11}}
+    full.estimator = {**est, "quantization": {"counts_per_rev": 2048}}
+    assert full.estimator["quantization"] == est["quantization"]
 
 
 def test_the_closed_loop_with_your_plant_example_runs():
@@ -116,3 +122,19 @@ def test_the_closed_loop_with_your_plant_example_runs():
     # and the estimate of the angles within a few encoder steps.
     assert rmse[0] < 0.1 and rmse[1] < 0.2
     assert est[0] < 5 * 2 * math.pi / 2048 and est[1] < 5 * 2 * math.pi / 2048
+
+
+def test_closed_loop_returns_the_estimate():
+    """trms.closed_loop with an estimator returns x_hat beside x: the
+    estimate of the quantised angles within one encoder step of the plant's."""
+    c = trms.Controller(model=data("params/table1.yaml"),
+                        controller=data("controllers/encoders.yaml"))
+    r = trms.closed_loop(data("scenarios/encoders.yaml"), c)
+    assert r["status"] == "success"
+    assert r["x_hat"].shape == r["x"].shape
+    after = r["t"] >= 10
+    err = np.sqrt(np.mean((r["x_hat"][after, :2] - r["x"][after, :2]) ** 2, axis=0))
+    assert np.all(err > 0) and np.all(err < 2 * math.pi / 2048)
+    full = trms.Controller(model=data("params/table1.yaml"),
+                           controller=data("controllers/default.yaml"))
+    assert "x_hat" not in trms.closed_loop(data("scenarios/fig4.yaml"), full)

@@ -42,8 +42,11 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   const ControllerConfig c = Encoders();
   ASSERT_EQ(c.estimator.type, EstimatorType::kEkf);
   ASSERT_EQ(c.estimator.measured, (std::vector<int>{kAlphaV, kAlphaH}));
-  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 9e-4);
+  EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 1e-4);
   EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.002);  // d_v
+  // The quantised update with the encoders' step (2048 counts/rev).
+  EXPECT_DOUBLE_EQ(c.estimator.quantization_step(kAlphaV), 2 * M_PI / 2048);
+  EXPECT_DOUBLE_EQ(c.estimator.quantization_step(kAlphaH), 2 * M_PI / 2048);
   const testing::TempDir dir;
   const std::string path = dir.File("enc.yaml");
   SaveControllerConfig(path, c);
@@ -52,6 +55,7 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   EXPECT_EQ(back.estimator.process_noise, c.estimator.process_noise);
   EXPECT_EQ(back.estimator.measurement_noise, c.estimator.measurement_noise);
   EXPECT_EQ(back.estimator.initial_std, c.estimator.initial_std);
+  EXPECT_EQ(back.estimator.quantization_step, c.estimator.quantization_step);
   // No estimator key: none (today's full-state controller).
   EXPECT_FALSE(LoadControllerConfig(testing::SourcePath("data/controllers/default.yaml"))
                    .estimator.enabled());
@@ -243,7 +247,8 @@ TEST(Ekf, NoiseSettingsAreTuned) {
   for (int i = 0; i < kNz; ++i) {
     EXPECT_NEAR(back.estimator.process_noise(i) / start.estimator.process_noise(i), 1, 1e-12);
   }
-  EXPECT_NEAR(back.estimator.measurement_noise(kAlphaV), 9e-4, 1e-15);
+  EXPECT_NEAR(back.estimator.measurement_noise(kAlphaV), 1e-4, 1e-15);
+  EXPECT_EQ(back.estimator.quantization_step, start.estimator.quantization_step);
   // The upper corner reaches the bounds.
   const ControllerConfig top = ConfigFromDecision(start, b, Eigen::VectorXd::Ones(z.size()));
   EXPECT_NEAR(top.estimator.process_noise(kNx), 0.02, 1e-15);

@@ -43,6 +43,11 @@
 //                                # an encoder of N counts/rev quantises with 2 pi/N / sqrt(12)
 //     initial_std: {...}         # optional: std dev of the initial estimate per state (and d_v,
 //                                # d_h); default 0.01 rad, 0.1 rad/s, 10 rad/s, 0 N m
+//     quantization: {counts_per_rev: 2048}   # optional, or {step: {CHANNEL: size}}: the
+//                                # measured channels are rounded to this step (counts_per_rev:
+//                                # 2 pi/N on the measured angles); their update is then the
+//                                # quantised one (estimator.h), measurement_noise an extra noise
+//                                # on top of the rounding. Absent: the Gaussian update (as before)
 //
 // R_min and R_max (docs/model.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s
@@ -88,6 +93,11 @@ struct EstimatorConfig {
   std::vector<int> measured;  // state indices, in Step's order (1..6 distinct)
   Eigen::Matrix<double, kNz, 1> process_noise = Eigen::Matrix<double, kNz, 1>::Zero();
   StateVector measurement_noise = StateVector::Zero();  // read at the measured indices
+  // Optional key `quantization: {counts_per_rev: N}` (the measured angles) or
+  // `{step: {CHANNEL: size}}`: the step of each measured channel's rounding
+  // (estimator.h: the quantised update). 0 (the default, key absent): the
+  // plain Gaussian update with measurement_noise alone.
+  StateVector quantization_step = StateVector::Zero();  // read at the measured indices
   Eigen::Matrix<double, kNz, 1> initial_std =
       (Eigen::Matrix<double, kNz, 1>() << 0.01, 0.01, 0.1, 0.1, 10, 10, 0, 0).finished();
   bool enabled() const { return type != EstimatorType::kNone; }

@@ -12,6 +12,18 @@
 //                  processed one at a time (sequential scalar updates: exact
 //                  for a diagonal R and free of any matrix inverse), Joseph
 //                  form for P.
+//                  With `quantization` (a step q > 0 for the channel) the
+//                  update is that of a quantised measurement instead: the
+//                  channel (plus v_k) lies in the cell [y - q/2, y + q/2]
+//                  around the reported count; the prediction's normal is
+//                  truncated to the cell and z, P take the moments of that
+//                  posterior (assumed density filtering). Between count
+//                  changes this keeps the model's prediction where it is
+//                  inside the cell instead of pulling it to the cell's
+//                  centre as white noise of variance q^2/12 would; v_k is
+//                  then a small extra noise (model mismatch, jitter). When the
+//                  prediction is numerically outside the cell (probability
+//                  below 1e-9) the Gaussian update with r^2 + q^2/12 is used.
 //   Predict(u_k):  z_{k+1} = Phi(z_k, u_k): the model's continuous dynamics
 //                  f(x, u, d) integrated over one sample with the input held,
 //                  classical RK4 with ceil(delta / 5 ms) equal steps; the
@@ -69,6 +81,10 @@ class Ekf {
   MeasurementVector Select(const StateVector& x) const;
 
  private:
+  void UpdateGaussian(int i, double y, double r2);
+  // false when the cell is numerically empty under the prediction.
+  bool UpdateQuantized(int i, double y, double r2, double q);
+
   EstimatorConfig config_;
   Parameters model_;
   double delta_;
