@@ -29,11 +29,13 @@ estimator:
   # Measured on data/scenarios/encoders.yaml (`trms validate`, README "State
   # estimation"), RMSE after transient with the EKF / on the full state,
   # pitch / yaw: the main job's tuned controller (`--estimator`) 1.55 / 1.24,
-  # this file's own weights 1.09 / 1.06. Chosen by a 30-point sweep with the
+  # this file's own weights 1.09 / 1.06. Chosen by a 36-point sweep with the
   # quantised update and the tuned controller (measurement noise 1e-5..6e-4,
   # angle noise 1e-6..1e-3, rate noise 3e-4..0.03, rotor speed 0.1..3, d_v
-  # 0.0014..0.004): its pitch ratio 1.54..2.64, ragged (one setting changed
-  # by 1.5x moves it by 3 to 12 %); none reached 1.5. The earlier setting (no quantization, measurement noise
+  # 0.0014..0.004): its pitch ratio 1.54..2.64, ragged; none reached 1.5.
+  # This point's 1.55 is a lucky one: its six neighbours (measurement noise
+  # 5e-5 / 2e-4, rate noise 0.002 / 0.004, rotor speed 0.6 / 1.5) give
+  # 1.60..1.71 on the pitch, 1.23..1.33 on the yaw. The earlier setting (no quantization, measurement noise
   # 9e-4, angle noise 1e-4, rotor speed 0.3) gave 1.63 / 1.40 and 1.17 / 1.20.
   process_noise: {alpha_v: 1e-6, alpha_h: 1e-6, dalpha_v: 0.003, dalpha_h: 0.003,
                   omega_m: 1, omega_t: 1, d_v: 0.002, d_h: 0.001}
