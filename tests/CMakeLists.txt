@@ -57,6 +57,9 @@ if(TRMS_BUILD_BENCHMARKS)
   target_link_libraries(trms_bench PRIVATE trms_control trms_identify benchmark::benchmark
     benchmark::benchmark_main trms_warnings)
   target_compile_definitions(trms_bench PRIVATE TRMS_SOURCE_DIR="${TRMS_SOURCE_DIR}")
+  # bench_lyapunov.cc times the CARE solver's private Lyapunov solves (care_impl.h).
+  target_include_directories(trms_bench PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
+  target_link_libraries(trms_bench PRIVATE LAPACK::LAPACK)
   trms_precompile(trms_bench benchmark/benchmark.h Eigen/Dense)
 endif()
 

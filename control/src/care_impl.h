@@ -300,59 +300,170 @@ TRMS_KERNEL_CLONES bool EliminateInPlace(double* a_data, double* b) {
 
 // ---------------------------------------------------------------------------
 // Lyapunov equation Ac' X + X Ac = -W for the Newton step; writes ws.X.
-// Returns false when the equation is (numerically) singular.
+// Return false when the equation is (numerically) singular: Ac has
+// eigenvalues lambda_i + lambda_j ~ 0, so the gain is not stabilising.
+
+// Fixed n, by elimination: the operator on symmetric matrices as an
+// n(n+1)/2 square linear system. The controller's path before issue 11; kept
+// for BM_LyapunovSolve6Elimination and the tests that compare both solves.
+template <class Ws>
+bool SolveLyapunovElimination(Ws& ws) {
+  static_assert(Ws::kS != kDyn, "the elimination solve is for fixed sizes");
+  constexpr int n = Ws::kN;
+  // The basis E_ii, (E_ij + E_ji)/sqrt(2) (i > j) is orthonormal, so the
+  // system's condition number is that of the operator itself; Gaussian
+  // elimination with partial pivoting. The cost grows as n^6, hence N <= 12.
+  constexpr int kS = Ws::kS;
+  constexpr double kRoot2 = 1.4142135623730951;
+  auto index = [n](int i, int j) {  // i >= j, column-major lower triangle
+    return j * n - j * (j - 1) / 2 + (i - j);
+  };
+  // Column (i, j) of L is the coordinate vector of Ac'E + E Ac, E the basis
+  // matrix (i, j). With u = (row i of Ac)', Ac' e_i e_j' + e_j e_i' Ac =
+  // u e_j' + e_j u', whose (p, j) and (j, p) entries are u_p (2 u_j at
+  // (j, j)); in coordinates (off-diagonal entries times sqrt(2)) that is
+  // sqrt(2) u_p at (max(p, j), min(p, j)) and 2 u_j at (j, j).
+  ws.L.setZero();
+  for (int j = 0; j < n; ++j) {
+    for (int i = j; i < n; ++i) {
+      const int col = index(i, j);
+      const double c = i == j ? 1.0 : 1.0 / kRoot2;
+      auto add_pair = [&](int row_of_ac, int at) {
+        for (int p = 0; p < n; ++p) {
+          const double u = c * ws.Ac(row_of_ac, p);
+          if (p == at) {
+            ws.L(index(at, at), col) += 2.0 * u;
+          } else {
+            ws.L(p > at ? index(p, at) : index(at, p), col) += kRoot2 * u;
+          }
+        }
+      };
+      add_pair(i, j);
+      if (i != j) add_pair(j, i);
+    }
+  }
+  for (int l = 0; l < n; ++l) {
+    ws.rhs(index(l, l)) = -ws.W(l, l);
+    for (int k = l + 1; k < n; ++k) ws.rhs(index(k, l)) = -kRoot2 * ws.W(k, l);
+  }
+  if (!EliminateInPlace<kS>(ws.L.data(), ws.rhs.data())) return false;
+  for (int l = 0; l < n; ++l) {
+    ws.X(l, l) = ws.rhs(index(l, l));
+    for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = ws.rhs(index(k, l)) / kRoot2;
+  }
+  return true;
+}
+
+// Solves T'Y + Y T = C for Y (n x n, fixed size) with T upper
+// quasi-triangular (real Schur form: 1x1 blocks and 2x2 blocks of complex
+// pairs, marked by a nonzero subdiagonal) and C symmetric; Y is symmetric.
+// Block (I, J), I >= J, in the order J = 0.., I = J.. (every block it needs
+// is then known, the upper ones by symmetry):
+//   T_II' Y_IJ + Y_IJ T_JJ = C_IJ - sum_{K<I} T_KI' Y_KJ - sum_{K<J} Y_IK T_KJ,
+// a 1, 2 or 4 unknown system solved by elimination with partial pivoting. A
+// pivot below 2 n(n+1)/2 eps max|T| (the elimination solve's threshold for
+// its operator, whose entries are up to 2 max|Ac|) means eigenvalues with
+// lambda_i + lambda_j ~ 0: returns false. Hand-written rather than LAPACK's
+// DTRSYL: for n = 6 DTRSYL's per-call and per-block overhead (DLAMCH,
+// DLANGE, DLASY2/DLALN2) costs more than the solve (BM_LyapunovSolve6*).
+template <class MatT, class MatY>
+bool QuasiTriangularLyapunov(const MatT& T, const MatY& C, MatY* Y_out) {
+  constexpr int n = MatT::RowsAtCompileTime;
+  static_assert(n != kDyn, "fixed sizes");
+  MatY& Y = *Y_out;
+  const double tiny = 2.0 * (n * (n + 1) / 2) * kEps * T.cwiseAbs().maxCoeff();
+  int start[n], size[n], blocks = 0;
+  for (int i = 0; i < n;) {
+    const int s = (i + 1 < n && T(i + 1, i) != 0) ? 2 : 1;
+    start[blocks] = i;
+    size[blocks++] = s;
+    i += s;
+  }
+  for (int bj = 0; bj < blocks; ++bj) {
+    const int j0 = start[bj], q = size[bj];
+    for (int bi = bj; bi < blocks; ++bi) {
+      const int i0 = start[bi], p = size[bi];
+      // Right-hand side of the block, column-major: r[a + p b] for (i0 + a, j0 + b).
+      double r[4];
+      for (int b = 0; b < q; ++b) {
+        for (int a = 0; a < p; ++a) {
+          const int row = i0 + a, col = j0 + b;
+          double v = C(row, col);
+          for (int k = 0; k < i0; ++k) v -= T(k, row) * Y(k, col);
+          for (int k = 0; k < j0; ++k) v -= Y(row, k) * T(k, col);
+          r[a + p * b] = v;
+        }
+      }
+      // The block operator I_q (x) T_II' + T_JJ' (x) I_p, column-major:
+      // g[e + m u] is the coefficient of unknown u = Y(i0 + au, j0 + bu) in
+      // the equation e of entry (i0 + ae, j0 + be).
+      const int m = p * q;
+      double g[16];
+      for (int u = 0; u < m; ++u) {
+        const int au = u % p, bu = u / p;
+        for (int e = 0; e < m; ++e) {
+          const int ae = e % p, be = e / p;
+          double v = 0;
+          if (be == bu) v += T(i0 + au, i0 + ae);  // (T_II' Y)(ae, be)
+          if (ae == au) v += T(j0 + bu, j0 + be);  // (Y T_JJ)(ae, be)
+          g[e + m * u] = v;
+        }
+      }
+      for (int k = 0; k < m; ++k) {
+        int piv = k;
+        for (int i = k + 1; i < m; ++i) {
+          if (std::abs(g[i + m * k]) > std::abs(g[piv + m * k])) piv = i;
+        }
+        if (!(std::abs(g[piv + m * k]) > tiny)) return false;
+        if (piv != k) {
+          for (int c = k; c < m; ++c) std::swap(g[k + m * c], g[piv + m * c]);
+          std::swap(r[k], r[piv]);
+        }
+        for (int i = k + 1; i < m; ++i) {
+          const double f = g[i + m * k] / g[k + m * k];
+          for (int c = k + 1; c < m; ++c) g[i + m * c] -= f * g[k + m * c];
+          r[i] -= f * r[k];
+        }
+      }
+      for (int k = m - 1; k >= 0; --k) {
+        double v = r[k];
+        for (int c = k + 1; c < m; ++c) v -= g[k + m * c] * r[c];
+        r[k] = v / g[k + m * k];
+      }
+      for (int b = 0; b < q; ++b) {
+        for (int a = 0; a < p; ++a) Y(i0 + a, j0 + b) = Y(j0 + b, i0 + a) = r[a + p * b];
+      }
+    }
+  }
+  return true;
+}
+
+// Fixed n, by Bartels-Stewart: Ac = U T U' (Eigen's RealSchur, fixed-size
+// members: no heap), T'Y + Y T = -U'WU by QuasiTriangularLyapunov, X = U Y U'.
+template <class Ws>
+bool SolveLyapunovBartelsStewart(Ws& ws) {
+  static_assert(Ws::kS != kDyn, "the fixed-size Schur solve");
+  ws.schur.compute(ws.Ac, /*computeU=*/true);
+  if (ws.schur.info() != Eigen::Success) return false;
+  const auto& U = ws.schur.matrixU();
+  ws.T2.noalias() = ws.W * U;
+  ws.T1.noalias() = -U.transpose() * ws.T2;
+  if (!QuasiTriangularLyapunov(ws.schur.matrixT(), ws.T1, &ws.T3)) return false;
+  ws.T2.noalias() = U * ws.T3;
+  ws.X.noalias() = ws.T2 * U.transpose();
+  ws.T1 = ws.X.transpose();
+  ws.X = 0.5 * (ws.X + ws.T1);
+  return true;
+}
+
+// The Newton step's solve. Fixed n: the elimination, measured twice as fast
+// as Bartels-Stewart for n = 6 (BM_LyapunovSolve6*: Eigen's real Schur form
+// alone costs more than the 21 x 21 elimination) and more accurate on the
+// TRMS's badly scaled Ac (a smaller residual in the same benchmark).
 template <class Ws>
 bool SolveLyapunov(Ws& ws) {
   if constexpr (Ws::kS != kDyn) {
-    constexpr int n = Ws::kN;
-    // Fixed n: the Lyapunov operator restricted to symmetric matrices, as an
-    // n(n+1)/2 square linear system in the orthonormal basis E_ii,
-    // (E_ij + E_ji)/sqrt(2) (i > j), solved by Gaussian elimination with
-    // partial pivoting. Why not Bartels-Stewart here: for n = 6 it is a
-    // 21 x 21 elimination (about 3k multiply-adds, no iteration, no branch on
-    // the data) against a real Schur decomposition of Ac whose QR sweeps cost
-    // as much and vary from call to call; and the orthonormal basis makes the
-    // system's condition number that of the operator itself, so nothing is
-    // lost in accuracy. The cost grows as n^6, hence N <= 12.
-    constexpr int kS = Ws::kS;
-    constexpr double kRoot2 = 1.4142135623730951;
-    auto index = [n](int i, int j) {  // i >= j, column-major lower triangle
-      return j * n - j * (j - 1) / 2 + (i - j);
-    };
-    // Column (i, j) of L is the coordinate vector of Ac'E + E Ac, E the basis
-    // matrix (i, j). With u = (row i of Ac)', Ac' e_i e_j' + e_j e_i' Ac =
-    // u e_j' + e_j u', whose (p, j) and (j, p) entries are u_p (2 u_j at
-    // (j, j)); in coordinates (off-diagonal entries times sqrt(2)) that is
-    // sqrt(2) u_p at (max(p, j), min(p, j)) and 2 u_j at (j, j).
-    ws.L.setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int i = j; i < n; ++i) {
-        const int col = index(i, j);
-        const double c = i == j ? 1.0 : 1.0 / kRoot2;
-        auto add_pair = [&](int row_of_ac, int at) {
-          for (int p = 0; p < n; ++p) {
-            const double u = c * ws.Ac(row_of_ac, p);
-            if (p == at) {
-              ws.L(index(at, at), col) += 2.0 * u;
-            } else {
-              ws.L(p > at ? index(p, at) : index(at, p), col) += kRoot2 * u;
-            }
-          }
-        };
-        add_pair(i, j);
-        if (i != j) add_pair(j, i);
-      }
-    }
-    for (int l = 0; l < n; ++l) {
-      ws.rhs(index(l, l)) = -ws.W(l, l);
-      for (int k = l + 1; k < n; ++k) ws.rhs(index(k, l)) = -kRoot2 * ws.W(k, l);
-    }
-    if (!EliminateInPlace<kS>(ws.L.data(), ws.rhs.data())) return false;
-    for (int l = 0; l < n; ++l) {
-      ws.X(l, l) = ws.rhs(index(l, l));
-      for (int k = l + 1; k < n; ++k) ws.X(k, l) = ws.X(l, k) = ws.rhs(index(k, l)) / kRoot2;
-    }
-    return true;
+    return SolveLyapunovElimination(ws);
   } else {
     // Dynamic n: Bartels-Stewart. Ac = U T U' (DGEES), then T'Y + Y T = -U'WU
     // (DTRSYL), X = U Y U'.

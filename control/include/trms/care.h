@@ -50,7 +50,10 @@
 // finite, when a Lyapunov solve fails, when the iteration does not converge
 // within options.max_newton_iterations, or when the result is not
 // stabilising. Lyapunov solves: Bartels-Stewart (LAPACK DGEES + DTRSYL) for
-// dynamic sizes, a linear system in the n(n+1)/2 unknowns of X for fixed ones.
+// dynamic sizes, a linear system in the n(n+1)/2 unknowns of X for fixed ones
+// (for n = 6 twice as fast as Bartels-Stewart on Eigen's fixed-size real
+// Schur form, which care_impl.h also has: BM_LyapunovSolve6* in
+// tests/bench/bench_lyapunov.cc).
 //
 // Relative residual (a backward-error measure, the one reported everywhere):
 //   residual = ||A'X + XA - XBR^-1B'X + Q||_F / (||Q||_F + 2||A'X||_F + ||XBR^-1B'X||_F)

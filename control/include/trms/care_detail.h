@@ -95,7 +95,10 @@ struct Workspace {
   Eigen::PartialPivLU<MatN> u1_lu;
   MatN U1t, U2t, Usym;
 
-  // Newton path, fixed N: the Lyapunov operator on symmetric matrices.
+  // Newton path, fixed N: Bartels-Stewart on the real Schur form of Ac
+  // (Eigen's, fixed-size members); the elimination solve of the Lyapunov
+  // operator on symmetric matrices (SolveLyapunovElimination) uses L, rhs.
+  Eigen::RealSchur<MatN> schur;
   MatS L;    // overwritten by its LU factors
   VecS rhs;  // overwritten by the solution
   // Newton path, dynamic n: Bartels-Stewart (real Schur of Ac, DTRSYL).
