@@ -116,6 +116,17 @@ std::string EstimatorInvalid(const EstimatorConfig& e) {
              FormatDouble(e.quantization_step(i)) + ": must be in [0, 1e6]";
     }
   }
+  for (int j = 0; j < kNd; ++j) {
+    const double w = e.disturbance_rate_noise(j);
+    if (!(w >= 0 && w <= 1e6)) {
+      return std::string("estimator.disturbance_rate_noise.") + DisturbanceName(j) + " = " +
+             FormatDouble(w) + ": must be in [0, 1e6]";
+    }
+    if (w != 0 && e.disturbance_model != DisturbanceModel::kIntegratedRandomWalk) {
+      return std::string("estimator.disturbance_rate_noise.") + DisturbanceName(j) + " = " +
+             FormatDouble(w) + ": only with disturbance_model: integrated_random_walk";
+    }
+  }
   return "";
 }
 
@@ -199,12 +210,53 @@ void ReadEstimatorQuantization(const std::string& path, const YAML::Node& q, Est
   }
 }
 
+// estimator.disturbance_model: random_walk | integrated_random_walk, and
+// estimator.disturbance_rate_noise: {d_v: .., d_h: ..} (the latter only with
+// the integrated random walk).
+void ReadEstimatorDisturbanceModel(const std::string& path, const YAML::Node& node,
+                                   EstimatorConfig* e) {
+  if (const YAML::Node m = node["disturbance_model"]) {
+    const std::string text = m.IsScalar() ? m.Scalar() : "";
+    if (text == "random_walk") {
+      e->disturbance_model = DisturbanceModel::kRandomWalk;
+    } else if (text == "integrated_random_walk") {
+      e->disturbance_model = DisturbanceModel::kIntegratedRandomWalk;
+    } else {
+      throw InputError(YamlWhere(path, m) + ": estimator.disturbance_model = '" + text +
+                       "': unknown (allowed: random_walk, integrated_random_walk)");
+    }
+  }
+  const YAML::Node w = node["disturbance_rate_noise"];
+  if (!w) return;
+  if (e->disturbance_model != DisturbanceModel::kIntegratedRandomWalk) {
+    throw InputError(YamlWhere(path, w) +
+                     ": estimator.disturbance_rate_noise: only with disturbance_model: "
+                     "integrated_random_walk");
+  }
+  if (!w.IsMap()) {
+    throw InputError(YamlWhere(path, w) +
+                     ": estimator.disturbance_rate_noise: expected a map {d_v: .., d_h: ..}");
+  }
+  YamlRejectUnknownKeys(path, w, {"d_v", "d_h"}, "estimator.disturbance_rate_noise");
+  for (int j = 0; j < kNd; ++j) {
+    const std::string name = DisturbanceName(j);
+    if (const YAML::Node v = w[name]) {
+      const double x = YamlNumber(path, v, "estimator.disturbance_rate_noise." + name);
+      if (!(x >= 0 && x <= 1e6)) {
+        throw InputError(YamlWhere(path, v) + ": estimator.disturbance_rate_noise." + name + " = " +
+                         FormatDouble(x) + ": must be in [0, 1e6]");
+      }
+      e->disturbance_rate_noise(j) = x;
+    }
+  }
+}
+
 EstimatorConfig ReadEstimator(const std::string& path, const YAML::Node& node) {
   EstimatorConfig e;
   if (!node.IsMap()) throw InputError(YamlWhere(path, node) + ": estimator: expected a map");
   YamlRejectUnknownKeys(path, node,
                         {"type", "measured", "process_noise", "measurement_noise", "initial_std",
-                         "quantization"},
+                         "quantization", "disturbance_model", "disturbance_rate_noise"},
                         "estimator");
   const YAML::Node type = node["type"];
   const std::string text = type && type.IsScalar() ? type.Scalar() : "";
@@ -251,6 +303,7 @@ EstimatorConfig ReadEstimator(const std::string& path, const YAML::Node& node) {
     ReadNamedNumbers(path, node["initial_std"], "estimator.initial_std", kNz, {}, &e.initial_std);
   }
   if (const YAML::Node q = node["quantization"]) ReadEstimatorQuantization(path, q, &e);
+  ReadEstimatorDisturbanceModel(path, node, &e);
   const std::string why = EstimatorInvalid(e);
   if (!why.empty()) throw InputError(YamlWhere(path, node) + ": " + why);
   return e;
@@ -350,6 +403,14 @@ const char* EstimatorTypeName(EstimatorType t) {
   switch (t) {
     case EstimatorType::kNone: return "none";
     case EstimatorType::kEkf: return "ekf";
+  }
+  return "unknown";
+}
+
+const char* DisturbanceModelName(DisturbanceModel m) {
+  switch (m) {
+    case DisturbanceModel::kRandomWalk: return "random_walk";
+    case DisturbanceModel::kIntegratedRandomWalk: return "integrated_random_walk";
   }
   return "unknown";
 }
@@ -532,6 +593,15 @@ void SaveControllerConfig(const std::string& path, const ControllerConfig& c,
         if (q(i) > 0) quantized.push_back(i);
       }
       out << "  quantization: {step: " << NamedNumbersText(q, quantized) << "}   # [rad]\n";
+    }
+    if (e.disturbance_model != DisturbanceModel::kRandomWalk) {
+      out << "  disturbance_model: " << DisturbanceModelName(e.disturbance_model) << "\n";
+      out << "  disturbance_rate_noise: {";
+      for (int j = 0; j < kNd; ++j) {
+        out << (j ? ", " : "") << DisturbanceName(j) << ": "
+            << FormatDouble(e.disturbance_rate_noise(j));
+      }
+      out << "}   # [N m/s/sqrt(s)]\n";
     }
   }
   WriteFileAtomically(path, out.str());

@@ -11,27 +11,31 @@ namespace trms {
 
 namespace {
 
-using Jet = ceres::Jet<double, kNz>;
-
-// dz/dt = (f(x, u, d), 0, 0): the model with d as (random-walk) states.
-bool AugmentedRate(const Jet* z, const Jet* u, const ParameterSet<Jet>& p, Jet* dz) {
+// dz/dt = (f(x, u, d), 0, 0) with N = kNz: the model with d as random-walk
+// states; (f(x, u, d), w, 0, 0) with N = kNz + kNd: d integrates w = d'.
+template <int N>
+bool AugmentedRate(const ceres::Jet<double, N>* z, const ceres::Jet<double, N>* u,
+                   const ParameterSet<ceres::Jet<double, N>>& p, ceres::Jet<double, N>* dz) {
+  using J = ceres::Jet<double, N>;
   const bool ok = TrmsModel()(z, u, z + kNx, p, dz);
-  dz[kNx] = Jet(0.0);
-  dz[kNx + 1] = Jet(0.0);
+  for (int j = 0; j < kNd; ++j) dz[kNx + j] = N > kNz ? z[kNz + j] : J(0.0);
+  for (int i = kNz; i < N; ++i) dz[i] = J(0.0);
   return ok;
 }
 
 // One classical RK4 step of length h on z (the Jets carry dz/dz0).
-bool Rk4Step(Jet* z, const Jet* u, const ParameterSet<Jet>& p, double h) {
-  Jet k1[kNz], k2[kNz], k3[kNz], k4[kNz], tmp[kNz];
-  if (!AugmentedRate(z, u, p, k1)) return false;
-  for (int i = 0; i < kNz; ++i) tmp[i] = z[i] + (0.5 * h) * k1[i];
-  if (!AugmentedRate(tmp, u, p, k2)) return false;
-  for (int i = 0; i < kNz; ++i) tmp[i] = z[i] + (0.5 * h) * k2[i];
-  if (!AugmentedRate(tmp, u, p, k3)) return false;
-  for (int i = 0; i < kNz; ++i) tmp[i] = z[i] + h * k3[i];
-  if (!AugmentedRate(tmp, u, p, k4)) return false;
-  for (int i = 0; i < kNz; ++i) z[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+template <int N>
+bool Rk4Step(ceres::Jet<double, N>* z, const ceres::Jet<double, N>* u,
+             const ParameterSet<ceres::Jet<double, N>>& p, double h) {
+  ceres::Jet<double, N> k1[N], k2[N], k3[N], k4[N], tmp[N];
+  if (!AugmentedRate<N>(z, u, p, k1)) return false;
+  for (int i = 0; i < N; ++i) tmp[i] = z[i] + (0.5 * h) * k1[i];
+  if (!AugmentedRate<N>(tmp, u, p, k2)) return false;
+  for (int i = 0; i < N; ++i) tmp[i] = z[i] + (0.5 * h) * k2[i];
+  if (!AugmentedRate<N>(tmp, u, p, k3)) return false;
+  for (int i = 0; i < N; ++i) tmp[i] = z[i] + h * k3[i];
+  if (!AugmentedRate<N>(tmp, u, p, k4)) return false;
+  for (int i = 0; i < N; ++i) z[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
   return true;
 }
 
@@ -48,7 +52,10 @@ Ekf::Ekf(const EstimatorConfig& config, const Parameters& model, double delta)
   substeps_ = static_cast<int>(std::ceil(delta / 0.005 - 1e-9));
   if (substeps_ < 1) substeps_ = 1;
   Qd_.setZero();
-  Qd_.diagonal() = config.process_noise.array().square().matrix() * delta;
+  Qd_.diagonal().head<kNz>() = config.process_noise.array().square().matrix() * delta;
+  if (config.disturbance_model == DisturbanceModel::kIntegratedRandomWalk) {
+    Qd_.diagonal().tail<kNd>() = config.disturbance_rate_noise.array().square().matrix() * delta;
+  }
   Reset(StateVector::Zero());
 }
 
@@ -56,7 +63,7 @@ void Ekf::Reset(const StateVector& x0) {
   z_.setZero();
   z_.head<kNx>() = x0;
   P_.setZero();
-  P_.diagonal() = config_.initial_std.array().square().matrix();
+  P_.diagonal().head<kNz>() = config_.initial_std.array().square().matrix();
   x_updated_ = x0;
   failures_ = 0;
 }
@@ -64,11 +71,11 @@ void Ekf::Reset(const StateVector& x0) {
 void Ekf::UpdateGaussian(int i, double y, double r2) {
   const double s = P_(i, i) + r2;
   if (!(s > 0)) return;  // an exact measurement of an exactly known channel
-  const AugmentedVector K = P_.col(i) / s;
+  const FilterVector K = P_.col(i) / s;
   z_ += K * (y - z_(i));
   // Joseph form (I - K h') P (I - K h')' + K r2 K' with h = e_i, written out:
   // P - K P_i' - P_i K' + (P_ii + r2) K K'.
-  const AugmentedVector Pi = P_.col(i);
+  const FilterVector Pi = P_.col(i);
   P_ += -K * Pi.transpose() - Pi * K.transpose() + s * K * K.transpose();
 }
 
@@ -102,7 +109,7 @@ bool Ekf::UpdateQuantized(int i, double y, double r2, double q) {
   double v_t = 1.0 + (a * pa - b * pb) / Z - mu_t * mu_t;
   if (!(v_t > 0 && std::isfinite(mu_t))) return false;
   if (v_t > 1.0) v_t = 1.0;  // rounding: truncation never adds variance
-  const AugmentedVector K = P_.col(i) / s;
+  const FilterVector K = P_.col(i) / s;
   z_ += K * (sd * mu_t);
   P_ += (s * (v_t - 1.0)) * K * K.transpose();
   return true;
@@ -131,27 +138,40 @@ void Ekf::Update(const MeasurementVector& y) {
 }
 
 void Ekf::Predict(const InputVector& u) {
+  // The random walk keeps the 8-state Jets (w = 0 and out of P): the
+  // integrated random walk's two extra derivatives would cost every step.
+  if (config_.disturbance_model == DisturbanceModel::kIntegratedRandomWalk) {
+    PredictN<kNf>(u);
+  } else {
+    PredictN<kNz>(u);
+  }
+}
+
+template <int N>
+void Ekf::PredictN(const InputVector& u) {
+  using Jet = ceres::Jet<double, N>;
   const ParameterSet<Jet> pj = model_.Cast<Jet>();
-  Jet z[kNz], uj[kNu];
-  for (int i = 0; i < kNz; ++i) z[i] = Jet(z_(i), i);
+  Jet z[N], uj[kNu];
+  for (int i = 0; i < N; ++i) z[i] = Jet(z_(i), i);
   for (int i = 0; i < kNu; ++i) uj[i] = Jet(u(i));
   const double h = delta_ / substeps_;
   bool ok = true;
-  for (int s = 0; s < substeps_ && ok; ++s) ok = Rk4Step(z, uj, pj, h);
-  AugmentedMatrix Phi;
-  AugmentedVector zn;
-  for (int r = 0; r < kNz && ok; ++r) {
+  for (int s = 0; s < substeps_ && ok; ++s) ok = Rk4Step<N>(z, uj, pj, h);
+  Eigen::Matrix<double, N, N> Phi;
+  Eigen::Matrix<double, N, 1> zn;
+  for (int r = 0; r < N && ok; ++r) {
     zn(r) = z[r].a;
     Phi.row(r) = z[r].v.transpose();
   }
+  auto Pn = P_.template topLeftCorner<N, N>();
   if (!ok || !zn.allFinite() || !Phi.allFinite()) {
     ++failures_;
-    P_ += Qd_;
+    Pn += Qd_.template topLeftCorner<N, N>();
     return;
   }
-  z_ = zn;
-  P_ = Phi * P_ * Phi.transpose() + Qd_;
-  P_ = (0.5 * (P_ + P_.transpose())).eval();
+  z_.template head<N>() = zn;
+  const Eigen::Matrix<double, N, N> Pp = Phi * Pn * Phi.transpose() + Qd_.template topLeftCorner<N, N>();
+  Pn = 0.5 * (Pp + Pp.transpose());
 }
 
 }  // namespace trms

@@ -24,21 +24,28 @@ estimator:
   measured: [alpha_v, alpha_h]
   # Std dev of the process noise per sqrt(s): tiny on the angles (the model
   # integrates the rates exactly), larger on the rates and rotor speeds (model
-  # error), and on the disturbance torques d_v, d_h [N m/sqrt(s)], estimated
-  # as random walks (fig4's disturbances are sines of 4 and 2 mN m).
+  # error). The disturbance torques d_v, d_h are integrated random walks
+  # (disturbance_model, estimator.h): their rates d_v', d_h' are random walks
+  # of disturbance_rate_noise [N m/s/sqrt(s)] and d_v, d_h their integrals
+  # (process noise d_v, d_h: 0), a model that follows fig4's disturbance
+  # sines (4 and 2 mN m, periods 7 and 11 s) with a rate instead of a lag.
   # Measured on data/scenarios/encoders.yaml (`trms validate`, README "State
   # estimation"), RMSE after transient with the EKF / on the full state,
-  # pitch / yaw: the main job's tuned controller (`--estimator`) 1.55 / 1.24,
-  # this file's own weights 1.09 / 1.06. Chosen by a 36-point sweep with the
-  # quantised update and the tuned controller (measurement noise 1e-5..6e-4,
-  # angle noise 1e-6..1e-3, rate noise 3e-4..0.03, rotor speed 0.1..3, d_v
-  # 0.0014..0.004): its pitch ratio 1.54..2.64, ragged; none reached 1.5.
-  # This point's 1.55 is a lucky one: its six neighbours (measurement noise
-  # 5e-5 / 2e-4, rate noise 0.002 / 0.004, rotor speed 0.6 / 1.5) give
-  # 1.60..1.71 on the pitch, 1.23..1.33 on the yaw. The earlier setting (no quantization, measurement noise
-  # 9e-4, angle noise 1e-4, rotor speed 0.3) gave 1.63 / 1.40 and 1.17 / 1.20.
+  # pitch / yaw: the main job's tuned controller (`--estimator`) 1.41 / 1.21,
+  # this file's own weights 1.07 / 1.04. The ratio is ragged under the noise
+  # settings; this point is not robust. Of its 13 neighbours (each changed
+  # setting x2 and /2) 6 stay <= 1.5 on the pitch: d_h' noise 0.00075 / 0.003
+  # 1.34 / 1.49, rate noise 0.0015 / 0.006 1.40 / 1.46, measurement noise
+  # 5e-5 1.39, d_h 0.001 1.35; 7 do not: d_v' noise 0.0015 / 0.006 1.62 /
+  # 1.57, measurement noise 2e-4 1.85, rotor speed 0.5 / 2 1.85 / 1.85, d_h
+  # 0.0005 1.57, d_v 0.00025 1.68. Both rate noises scaled together x0.5..x2:
+  # 1.34..1.44. The random walk of before
+  # (d_v 0.002, d_h 0.001, no rate states) gave 1.55 / 1.24 and 1.09 / 1.06,
+  # its neighbours 1.60..1.71 on the pitch.
   process_noise: {alpha_v: 1e-6, alpha_h: 1e-6, dalpha_v: 0.003, dalpha_h: 0.003,
-                  omega_m: 1, omega_t: 1, d_v: 0.002, d_h: 0.001}
+                  omega_m: 1, omega_t: 1, d_v: 0, d_h: 0}
+  disturbance_model: integrated_random_walk
+  disturbance_rate_noise: {d_v: 0.003, d_h: 0.0015}
   # The encoders' rounding (2048 counts/rev, a step of 2 pi/2048 = 3.07
   # mrad): the quantised update (estimator.h) keeps the prediction where the
   # model puts it inside the reported count's cell. measurement_noise is then

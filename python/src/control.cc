@@ -81,6 +81,12 @@ py::dict EstimatorToDict(const EstimatorConfig& e) {
     q["step"] = qs;
     d["quantization"] = q;
   }
+  if (e.disturbance_model != DisturbanceModel::kRandomWalk) {
+    d["disturbance_model"] = DisturbanceModelName(e.disturbance_model);
+    py::dict w;
+    for (int j = 0; j < kNd; ++j) w[DisturbanceName(j)] = e.disturbance_rate_noise(j);
+    d["disturbance_rate_noise"] = w;
+  }
   return d;
 }
 
@@ -139,10 +145,37 @@ EstimatorConfig EstimatorFromDict(py::handle h) {
                           "' (expected counts_per_rev or step)");
         }
       }
+    } else if (key == "disturbance_model") {
+      const std::string m = py::str(v);
+      if (m == "random_walk") e.disturbance_model = DisturbanceModel::kRandomWalk;
+      else if (m == "integrated_random_walk") e.disturbance_model = DisturbanceModel::kIntegratedRandomWalk;
+      else ThrowValueError("estimator.disturbance_model: '" + m +
+                           "' (expected random_walk or integrated_random_walk)");
+    } else if (key == "disturbance_rate_noise") {
+      if (!py::isinstance<py::dict>(v)) ThrowValueError("estimator.disturbance_rate_noise: expected a dict");
+      for (const auto& [ck, cv] : v.cast<py::dict>()) {
+        const std::string name = py::str(ck);
+        int j = -1;
+        for (int k = 0; k < kNd; ++k) {
+          if (name == DisturbanceName(k)) j = k;
+        }
+        if (j < 0) ThrowValueError("estimator.disturbance_rate_noise: unknown channel '" + name + "'");
+        e.disturbance_rate_noise(j) = FiniteNumber(cv, "estimator.disturbance_rate_noise." + name);
+      }
     } else {
       ThrowValueError("estimator: unknown key '" + key +
                       "' (expected type, measured, process_noise, measurement_noise, initial_std, "
-                      "quantization)");
+                      "quantization, disturbance_model, disturbance_rate_noise)");
+    }
+  }
+  // The rate noise's own domain here (the other keys are checked where the
+  // controller is built): it belongs to the integrated random walk only.
+  for (int j = 0; j < kNd; ++j) {
+    const double w = e.disturbance_rate_noise(j);
+    const std::string key = std::string("estimator.disturbance_rate_noise.") + DisturbanceName(j);
+    if (!(w >= 0)) ThrowValueError(key + ": must be >= 0");
+    if (w != 0 && e.disturbance_model != DisturbanceModel::kIntegratedRandomWalk) {
+      ThrowValueError(key + ": only with disturbance_model: integrated_random_walk");
     }
   }
   return e;

@@ -109,6 +109,19 @@ def test_controller_config_estimator_as_a_dict():
         full.estimator = {"type": "ekf", "quantization": {"bits": 11}}
     full.estimator = {**est, "quantization": {"counts_per_rev": 2048}}
     assert full.estimator["quantization"] == est["quantization"]
+    # The disturbance model (default random_walk: no keys in the dict).
+    assert est["disturbance_model"] == "integrated_random_walk"
+    assert est["disturbance_rate_noise"] == {"d_v": 0.003, "d_h": 0.0015}
+    rw = {k: v for k, v in est.items() if not k.startswith("disturbance_")}
+    full.estimator = rw
+    assert "disturbance_model" not in full.estimator
+    full.estimator = {**rw, "disturbance_model": "integrated_random_walk",
+                      "disturbance_rate_noise": {"d_v": 0.01}}
+    assert full.estimator["disturbance_rate_noise"] == {"d_v": 0.01, "d_h": 0.0}
+    with pytest.raises(ValueError, match="estimator.disturbance_model: 'sine'"):
+        full.estimator = {**rw, "disturbance_model": "sine"}
+    with pytest.raises(ValueError, match="estimator.disturbance_rate_noise.d_v"):
+        full.estimator = {**rw, "disturbance_rate_noise": {"d_v": 0.01}}
 
 
 def test_the_closed_loop_with_your_plant_example_runs():

@@ -43,7 +43,10 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   ASSERT_EQ(c.estimator.type, EstimatorType::kEkf);
   ASSERT_EQ(c.estimator.measured, (std::vector<int>{kAlphaV, kAlphaH}));
   EXPECT_DOUBLE_EQ(c.estimator.measurement_noise(kAlphaV), 1e-4);
-  EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0.002);  // d_v
+  // d_v, d_h as integrated random walks: no noise on d itself, on its rate.
+  EXPECT_DOUBLE_EQ(c.estimator.process_noise(kNx), 0);
+  EXPECT_EQ(c.estimator.disturbance_model, DisturbanceModel::kIntegratedRandomWalk);
+  EXPECT_DOUBLE_EQ(c.estimator.disturbance_rate_noise(0), 0.003);
   // The quantised update with the encoders' step (2048 counts/rev).
   EXPECT_DOUBLE_EQ(c.estimator.quantization_step(kAlphaV), 2 * M_PI / 2048);
   EXPECT_DOUBLE_EQ(c.estimator.quantization_step(kAlphaH), 2 * M_PI / 2048);
@@ -56,6 +59,8 @@ TEST(EstimatorConfig, LoadsTheShippedFileAndRoundTrips) {
   EXPECT_EQ(back.estimator.measurement_noise, c.estimator.measurement_noise);
   EXPECT_EQ(back.estimator.initial_std, c.estimator.initial_std);
   EXPECT_EQ(back.estimator.quantization_step, c.estimator.quantization_step);
+  EXPECT_EQ(back.estimator.disturbance_model, c.estimator.disturbance_model);
+  EXPECT_EQ(back.estimator.disturbance_rate_noise, c.estimator.disturbance_rate_noise);
   // No estimator key: none (today's full-state controller).
   EXPECT_FALSE(LoadControllerConfig(testing::SourcePath("data/controllers/default.yaml"))
                    .estimator.enabled());
@@ -222,7 +227,13 @@ TEST(ScenarioMeasurement, ParsesAndRejectsNamingTheKey) {
 // `trms tune` with an estimator: its noise settings join the decision
 // vector (log10, bounds from `tuning:` or around the start) and round-trip.
 TEST(Ekf, NoiseSettingsAreTuned) {
-  const ControllerConfig start = Encoders();
+  // encoders.yaml with random-walk disturbances (its file has d_v = d_h = 0
+  // on d itself, and zero noises are not tuned).
+  ControllerConfig start = Encoders();
+  start.estimator.disturbance_model = DisturbanceModel::kRandomWalk;
+  start.estimator.disturbance_rate_noise.setZero();
+  start.estimator.process_noise(kNx) = 0.002;
+  start.estimator.process_noise(kNx + 1) = 0.001;
   EXPECT_EQ(NumTuned(start), kNumTuned + kNz + 2);  // every process noise > 0, 2 channels
   EXPECT_EQ(NumTuned(DefaultControllerConfig()), kNumTuned);
   TuningBounds b;

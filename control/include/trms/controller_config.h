@@ -48,6 +48,14 @@
 //                                # 2 pi/N on the measured angles); their update is then the
 //                                # quantised one (estimator.h), measurement_noise an extra noise
 //                                # on top of the rounding. Absent: the Gaussian update (as before)
+//     disturbance_model: integrated_random_walk   # optional, default random_walk: d_v, d_h
+//                                # as random walks (process_noise d_v, d_h), or as integrated
+//                                # random walks: d and its rate d' are states, d' a random walk
+//                                # of disturbance_rate_noise, d the integral of d' plus
+//                                # process_noise d_v, d_h (estimator.h)
+//     disturbance_rate_noise: {d_v: 0.003, d_h: 0.002}   # only with integrated_random_walk,
+//                                # optional (default 0): std dev of the rate's process noise
+//                                # [N m/s/sqrt(s)]; the rate starts at 0, known
 //
 // R_min and R_max (docs/model.md step 1 [fix]). Steps 6 and 8 only ever multiply R
 // by a positive scalar, so at every sample R = s R0 with R0 the file's R and s
@@ -88,6 +96,9 @@ enum class EstimatorType { kNone, kEkf };
 const char* EstimatorTypeName(EstimatorType t);  // "none", "ekf"
 constexpr int kNz = kNx + kNd;                  // the EKF's augmented state (x, d)
 const char* AugmentedStateName(int i);          // StateName(i), then d_v, d_h
+// The disturbance torques' model in the filter (key `disturbance_model`).
+enum class DisturbanceModel { kRandomWalk, kIntegratedRandomWalk };
+const char* DisturbanceModelName(DisturbanceModel m);  // "random_walk", "integrated_random_walk"
 struct EstimatorConfig {
   EstimatorType type = EstimatorType::kNone;
   std::vector<int> measured;  // state indices, in Step's order (1..6 distinct)
@@ -100,6 +111,11 @@ struct EstimatorConfig {
   StateVector quantization_step = StateVector::Zero();  // read at the measured indices
   Eigen::Matrix<double, kNz, 1> initial_std =
       (Eigen::Matrix<double, kNz, 1>() << 0.01, 0.01, 0.1, 0.1, 10, 10, 0, 0).finished();
+  // Optional key `disturbance_model` (default random_walk, the filter of
+  // before) and, with integrated_random_walk, `disturbance_rate_noise:
+  // {d_v, d_h}` [N m/s/sqrt(s)], the std dev of the rates' process noise.
+  DisturbanceModel disturbance_model = DisturbanceModel::kRandomWalk;
+  DisturbanceVector disturbance_rate_noise = DisturbanceVector::Zero();
   bool enabled() const { return type != EstimatorType::kNone; }
 };
 

@@ -31,6 +31,13 @@
 //                  that same RK4 step through TrmsModel, the linearisation the
 //                  controller uses. P := Phi P Phi' + diag(q^2) delta.
 //
+// With `disturbance_model: integrated_random_walk` the filter has 10 states
+// z = (x, d, w): w = d' is a random walk (process noise disturbance_rate_noise)
+// and d its integral (plus the process noise d_v, d_h), a model that follows
+// a smooth disturbance (fig4's sines) with a rate instead of a lag. The rate
+// starts at 0 with zero variance. Default random_walk: w is absent (kept 0,
+// out of P), the 8-state filter above.
+//
 // Hand-written rather than a library: no Debian-packaged Kalman filter works
 // on a templated model with autodiff Jacobians and fixed-size storage; RK4 is
 // hand-written because the simulator's integrators (CVODE, Dormand-Prince)
@@ -57,6 +64,11 @@ class Ekf {
  public:
   using AugmentedVector = Eigen::Matrix<double, kNz, 1>;
   using AugmentedMatrix = Eigen::Matrix<double, kNz, kNz>;
+  // The filter's own storage: (x, d, w), w = d' (zero and out of P unless
+  // the disturbance model is the integrated random walk).
+  static constexpr int kNf = kNz + kNd;
+  using FilterVector = Eigen::Matrix<double, kNf, 1>;
+  using FilterMatrix = Eigen::Matrix<double, kNf, kNf>;
 
   // TRMS_DEMANDs config.enabled() and valid settings (the loader checks them).
   Ekf(const EstimatorConfig& config, const Parameters& model, double delta);
@@ -73,8 +85,12 @@ class Ekf {
   // The estimate of the last Update (before the Predict that followed it):
   // the x^ the controller used at that sample.
   const StateVector& x_hat_updated() const { return x_updated_; }
-  DisturbanceVector d_hat() const { return z_.tail<kNd>(); }
-  const AugmentedMatrix& P() const { return P_; }
+  DisturbanceVector d_hat() const { return z_.segment<kNd>(kNx); }
+  // The estimate of the disturbances' rate (0 unless integrated_random_walk).
+  DisturbanceVector d_rate_hat() const { return z_.tail<kNd>(); }
+  // The covariance of (x, d); P_full() adds w.
+  AugmentedMatrix P() const { return P_.topLeftCorner<kNz, kNz>(); }
+  const FilterMatrix& P_full() const { return P_; }
   int num_measured() const { return static_cast<int>(config_.measured.size()); }
   long failures() const { return failures_; }
   // The measured channels of a full state x, in the measured order.
@@ -84,14 +100,17 @@ class Ekf {
   void UpdateGaussian(int i, double y, double r2);
   // false when the cell is numerically empty under the prediction.
   bool UpdateQuantized(int i, double y, double r2, double q);
+  // Predict with N = kNz (random walk) or kNf (integrated random walk) states.
+  template <int N>
+  void PredictN(const InputVector& u);
 
   EstimatorConfig config_;
   Parameters model_;
   double delta_;
   int substeps_;
-  AugmentedMatrix Qd_;
-  AugmentedVector z_ = AugmentedVector::Zero();
-  AugmentedMatrix P_ = AugmentedMatrix::Zero();
+  FilterMatrix Qd_;
+  FilterVector z_ = FilterVector::Zero();
+  FilterMatrix P_ = FilterMatrix::Zero();
   StateVector x_updated_ = StateVector::Zero();
   long failures_ = 0;
 };
