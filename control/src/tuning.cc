@@ -32,6 +32,9 @@ TuningBounds::TuningBounds() {
   log10_r_min_lower = log10_r_min_upper = log10_r_max_lower = log10_r_max_upper = kNaN;
   c_hat_filter_lower = c_hat_filter_upper = reference_filter_lower = reference_filter_upper = kNaN;
   for (int i = 0; i < kNz; ++i) log10_process_noise_lower[i] = log10_process_noise_upper[i] = kNaN;
+  for (int i = 0; i < kNd; ++i) {
+    log10_disturbance_rate_noise_lower[i] = log10_disturbance_rate_noise_upper[i] = kNaN;
+  }
   for (int i = 0; i < kNx; ++i) {
     log10_measurement_noise_lower[i] = log10_measurement_noise_upper[i] = kNaN;
   }
@@ -48,6 +51,19 @@ std::vector<int> TunedProcessNoise(const ControllerConfig& c) {
   }
   return out;
 }
+// With an integrated-random-walk disturbance: its rate noises (> 0 at the
+// start; indices into d_v, d_h).
+std::vector<int> TunedDisturbanceRateNoise(const ControllerConfig& c) {
+  std::vector<int> out;
+  if (!c.estimator.enabled() ||
+      c.estimator.disturbance_model != DisturbanceModel::kIntegratedRandomWalk) {
+    return out;
+  }
+  for (int i = 0; i < kNd; ++i) {
+    if (c.estimator.disturbance_rate_noise(i) > 0) out.push_back(i);
+  }
+  return out;
+}
 std::vector<int> TunedMeasurementNoise(const ControllerConfig& c) {
   return c.estimator.enabled() ? c.estimator.measured : std::vector<int>();
 }
@@ -55,6 +71,7 @@ std::vector<int> TunedMeasurementNoise(const ControllerConfig& c) {
 
 int NumTuned(const ControllerConfig& start) {
   return kNumTuned + static_cast<int>(TunedProcessNoise(start).size() +
+                                      TunedDisturbanceRateNoise(start).size() +
                                       TunedMeasurementNoise(start).size());
 }
 
@@ -84,6 +101,11 @@ void TuningBounds::Resolve(const ControllerConfig& start) {
     const double q = std::log10(start.estimator.process_noise(i));
     fill(&log10_process_noise_lower[i], q - 2);
     fill(&log10_process_noise_upper[i], q + 2);
+  }
+  for (int i : TunedDisturbanceRateNoise(start)) {
+    const double q = std::log10(start.estimator.disturbance_rate_noise(i));
+    fill(&log10_disturbance_rate_noise_lower[i], q - 2);
+    fill(&log10_disturbance_rate_noise_upper[i], q + 2);
   }
   for (int i : TunedMeasurementNoise(start)) {
     const double r = std::log10(start.estimator.measurement_noise(i));
@@ -166,6 +188,13 @@ bool TuningBounds::IsValid(std::string* why) const {
       return false;
     }
   }
+  for (int i = 0; i < kNd; ++i) {
+    // Named by the disturbance (d_v, d_h: augmented states kNx + i).
+    if (!noise("disturbance_rate_noise", kNx + i, log10_disturbance_rate_noise_lower[i],
+               log10_disturbance_rate_noise_upper[i])) {
+      return false;
+    }
+  }
   for (int i = 0; i < kNx; ++i) {
     if (!noise("measurement_noise", i, log10_measurement_noise_lower[i],
                log10_measurement_noise_upper[i])) {
@@ -183,7 +212,7 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
   YamlRejectUnknownKeys(path, t,
                         {"Q_lower", "Q_upper", "R_lower", "R_upper", "mu", "gamma", "R_min",
                          "R_max", "c_hat_filter", "reference_filter", "process_noise",
-                         "measurement_noise"},
+                         "disturbance_rate_noise", "measurement_noise"},
                         "tuning");
   auto list = [&](const char* key, size_t n) {
     std::vector<double> v = YamlNumbers(path, t[key], std::string("tuning.") + key);
@@ -243,7 +272,9 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
   pair("c_hat_filter", &b->c_hat_filter_lower, &b->c_hat_filter_upper);
   pair("reference_filter", &b->reference_filter_lower, &b->reference_filter_upper);
   // {name: [low, high]} of the estimator's noise std devs (log10, > 0).
-  auto named = [&](const char* key, int n, double* lo, double* hi) {
+  // `first`: the augmented-state index of entry 0 (disturbance_rate_noise is
+  // keyed by d_v, d_h).
+  auto named = [&](const char* key, int n, double* lo, double* hi, int first = 0) {
     const YAML::Node m = t[key];
     if (!m) return;
     if (!m.IsMap()) {
@@ -254,7 +285,7 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
       const std::string name = kv.first.as<std::string>();
       int i = -1;
       for (int j = 0; j < n; ++j) {
-        if (name == AugmentedStateName(j)) i = j;
+        if (name == AugmentedStateName(first + j)) i = j;
       }
       const std::string k = std::string("tuning.") + key + "." + name;
       if (i < 0) throw InputError(YamlWhere(path, kv.first) + ": " + k + ": unknown channel");
@@ -268,6 +299,8 @@ void LoadTuningBounds(const std::string& path, TuningBounds* b) {
     }
   };
   named("process_noise", kNz, b->log10_process_noise_lower, b->log10_process_noise_upper);
+  named("disturbance_rate_noise", kNd, b->log10_disturbance_rate_noise_lower,
+        b->log10_disturbance_rate_noise_upper, kNx);
   named("measurement_noise", kNx, b->log10_measurement_noise_lower,
         b->log10_measurement_noise_upper);
 }
@@ -329,6 +362,11 @@ ControllerConfig ConfigFromDecision(const ControllerConfig& start, const TuningB
     c.estimator.process_noise(i) = std::pow(
         10.0, Lerp(b.log10_process_noise_lower[i], b.log10_process_noise_upper[i], z(k++)));
   }
+  for (int i : TunedDisturbanceRateNoise(start)) {
+    c.estimator.disturbance_rate_noise(i) =
+        std::pow(10.0, Lerp(b.log10_disturbance_rate_noise_lower[i],
+                            b.log10_disturbance_rate_noise_upper[i], z(k++)));
+  }
   for (int i : TunedMeasurementNoise(start)) {
     c.estimator.measurement_noise(i) = std::pow(
         10.0, Lerp(b.log10_measurement_noise_lower[i], b.log10_measurement_noise_upper[i], z(k++)));
@@ -354,6 +392,10 @@ Eigen::VectorXd DecisionFromConfig(const ControllerConfig& c, const TuningBounds
   for (int i : TunedProcessNoise(c)) {
     z(k++) = Unlerp(b.log10_process_noise_lower[i], b.log10_process_noise_upper[i],
                     std::log10(c.estimator.process_noise(i)));
+  }
+  for (int i : TunedDisturbanceRateNoise(c)) {
+    z(k++) = Unlerp(b.log10_disturbance_rate_noise_lower[i], b.log10_disturbance_rate_noise_upper[i],
+                    std::log10(c.estimator.disturbance_rate_noise(i)));
   }
   for (int i : TunedMeasurementNoise(c)) {
     z(k++) = Unlerp(b.log10_measurement_noise_lower[i], b.log10_measurement_noise_upper[i],

@@ -271,6 +271,47 @@ TEST(Ekf, NoiseSettingsAreTuned) {
             std::string::npos);
 }
 
+// The shipped file's integrated random walk: d_v, d_h have no noise of their
+// own (not tuned), their rates' noises are tuned, within a `tuning:` range
+// keyed by d_v, d_h or 2 decades around the start's.
+TEST(Ekf, DisturbanceRateNoiseIsTuned) {
+  const ControllerConfig start = Encoders();
+  ASSERT_EQ(start.estimator.disturbance_model, DisturbanceModel::kIntegratedRandomWalk);
+  ASSERT_EQ(start.estimator.process_noise(kNx), 0);
+  // 6 state noises, 2 rate noises, 2 measured channels.
+  EXPECT_EQ(NumTuned(start), kNumTuned + kNx + kNd + 2);
+  const testing::TempDir dir;
+  const std::string path = dir.File("c.yaml");
+  SaveControllerConfig(path, start);
+  {
+    std::ofstream(path, std::ios::app) << "tuning:\n  disturbance_rate_noise: {d_h: [1e-4, 0.01]}\n";
+  }
+  TuningBounds b;
+  LoadTuningBounds(path, &b);
+  b.Resolve(start);
+  std::string why;
+  ASSERT_TRUE(b.IsValid(&why)) << why;
+  EXPECT_DOUBLE_EQ(b.log10_disturbance_rate_noise_lower[1], -4);
+  EXPECT_NEAR(b.log10_disturbance_rate_noise_upper[0],
+              std::log10(start.estimator.disturbance_rate_noise(0)) + 2, 1e-12);
+  const Eigen::VectorXd z = DecisionFromConfig(start, b);
+  ASSERT_EQ(z.size(), NumTuned(start));
+  const ControllerConfig back = ConfigFromDecision(start, b, z);
+  for (int i = 0; i < kNd; ++i) {
+    EXPECT_NEAR(back.estimator.disturbance_rate_noise(i) / start.estimator.disturbance_rate_noise(i),
+                1, 1e-12);
+  }
+  EXPECT_EQ(back.estimator.process_noise(kNx), 0);  // d itself stays noiseless
+  const ControllerConfig top = ConfigFromDecision(start, b, Eigen::VectorXd::Ones(z.size()));
+  EXPECT_NEAR(top.estimator.disturbance_rate_noise(1), 0.01, 1e-15);
+  EXPECT_TRUE(top.IsValid(&why)) << why;
+  const std::string bad =
+      dir.Write("bad.yaml", "type: rh_lqr\ntuning:\n  disturbance_rate_noise: {alpha_v: [1, 2]}\n");
+  EXPECT_NE(testing::InputErrorOf([&] { LoadTuningBounds(bad, &b); })
+                .find("tuning.disturbance_rate_noise.alpha_v: unknown channel"),
+            std::string::npos);
+}
+
 // A shipped scenario cut to 6 s (transient 3 s), for the validation tests.
 Scenario ShortScenario(const std::string& name) {
   Scenario s = LoadScenario(testing::SourcePath("data/scenarios/" + name + ".yaml"));

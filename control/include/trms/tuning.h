@@ -8,7 +8,9 @@
 //   log10 R_min (<= 0), log10 R_max (>= 0), c_hat_filter [s], reference_filter [s],
 //   and with an estimator (controller key `estimator`) the log10 of its noise
 //   settings: every process_noise entry of the start that is > 0 (states, then
-//   d_v, d_h; an entry of 0 stays 0), then measurement_noise of each measured
+//   d_v, d_h; an entry of 0 stays 0), with `disturbance_model:
+//   integrated_random_walk` every disturbance_rate_noise entry > 0 (d_v, d_h),
+//   then measurement_noise of each measured
 //   channel (NumTuned(start) variables in all).
 // Bounds: TuningBounds (defaults: Q and R within 3 decades of the start's
 // diagonal, mu in [0.5, 0.999], gamma in [1.05, 10], R_min in [min(0.1,
@@ -77,6 +79,9 @@ struct TuningBounds {
   // log10 bounds of the estimator's noise std devs (process: states then
   // d_v, d_h; measurement: per state index); NaN: see above.
   double log10_process_noise_lower[kNz], log10_process_noise_upper[kNz];
+  // With `disturbance_model: integrated_random_walk`: of its
+  // disturbance_rate_noise (d_v, d_h).
+  double log10_disturbance_rate_noise_lower[kNd], log10_disturbance_rate_noise_upper[kNd];
   double log10_measurement_noise_lower[kNx], log10_measurement_noise_upper[kNx];
   TuningBounds();
   // Fills NaN entries from the start controller.
@@ -94,6 +99,8 @@ struct TuningBounds {
 //     R_max:   [low, high]       # 1 <= low < high (searched in log10)
 //     c_hat_filter: [low, high]  reference_filter: [low, high]   # [s], 0 <= low < high <= 1000
 //     process_noise: {STATE: [low, high], ...}      # estimator noise std devs, > 0 (log10);
+//     disturbance_rate_noise: {d_v: [low, high], d_h: [low, high]}   # same, of d' (default
+//                                # 2 decades around the start's, like process_noise)
 //     measurement_noise: {CHANNEL: [low, high], ...}   # STATE also d_v, d_h
 // Throws InputError naming file:line and the key for unknown keys, lists of
 // the wrong length and non-positive Q/R bounds; the ordering of the bounds is
