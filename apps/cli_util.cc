@@ -63,6 +63,7 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"dt", "--dt"},
       {"excitation", "--excitation"},
       {"fit_offsets", "--fit-offsets"},
+      {"fit_speed_scale", "--fit-speed-scale"},
       {"fix", "--fix"},
       {"free", "--free"},
       {"hover", "--hover"},

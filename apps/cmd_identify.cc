@@ -23,6 +23,7 @@
 #include "trms/io.h"
 #include "trms/mat_log.h"
 #include "trms/offsets.h"
+#include "trms/speed_scale.h"
 #include "trms/output_policy.h"
 #include "trms/parameters.h"
 #include "trms/plot.h"
@@ -119,6 +120,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   ParseQuantization(a.quantization, &o.fit.quantization);
   if (!a.fit_offsets.empty()) o.fit.fit_offsets = ParseOffsetChannels(a.fit_offsets);
+  if (!a.fit_speed_scale.empty()) o.fit.fit_speed_scale = ParseSpeedScaleChannels(a.fit_speed_scale);
   if (!a.channels.empty()) {
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
@@ -234,6 +236,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
                                      : "Held at their INIT value by --auto-fix: ") +
                      names);
   }
+  for (const std::string& line : SpeedScaleHeader(result.fit)) header.push_back(WithFlagNames(line));
   if (!a.report.empty()) header.push_back("Standard errors and validation: " + a.report);
   SaveParameters(a.out, result.fit.estimate, header);
   outputs.Commit();
@@ -295,6 +298,10 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--fit-offsets", args->fit_offsets,
                   "Encoder offsets: fit one angle offset per training log and channel "
                   "(alpha_v and/or alpha_h; y_logged = x + offset), reported with its std error");
+  sub->add_option("--fit-speed-scale", args->fit_speed_scale,
+                  "Rotor speeds in arbitrary units (tacho volts, krpm): fit one scale per listed "
+                  "channel (omega_m and/or omega_t), shared by every log: rad/s = scale x logged "
+                  "value; reported with its std error (the fitted model stays in rad/s)");
   sub->add_option("--channels", args->channels,
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_option("--init", args->init,

@@ -29,6 +29,7 @@ struct IdentifyArgs {
   std::vector<std::string> logs, validate, bounds, noise, quantization;
   std::string init = "params";  // --init auto|params
   std::string fit_offsets;      // --fit-offsets alpha_v,alpha_h (offsets.h)
+  std::string fit_speed_scale;  // --fit-speed-scale omega_m,omega_t (speed_scale.h)
   double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0,
          prediction_horizon = 1.0;
   int substeps = 1, threads = 1, max_iterations = 100, auto_fix_rounds = 3, residual_lags = 25;

@@ -20,6 +20,9 @@
 #include "trms/excitation.h"
 #include "trms/io.h"
 #include "trms/offsets.h"
+#include "trms/speed_scale.h"
+
+#include "speed_scale_block.h"
 
 namespace trms {
 
@@ -193,6 +196,10 @@ bool FitOptions::IsValid(std::string* why) const {
       return fail(std::string("`quantization` of ") + StateName(i) + " must be >= 0");
     if (fit_offsets[i] && !OffsetChannelAllowed(i))
       return fail(std::string("`fit_offsets`: ") + StateName(i) + " is not an encoder angle");
+    if (fit_speed_scale[i] && !SpeedScaleChannelAllowed(i))
+      return fail(std::string("`fit_speed_scale`: ") + StateName(i) + " is not a rotor speed");
+    if (!(std::isfinite(speed_scale_start[i]) && speed_scale_start[i] >= 0))
+      return fail(std::string("`speed_scale_start` of ") + StateName(i) + " must be >= 0");
   }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
@@ -532,6 +539,10 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
     }
     if (o.quantization[c] > 0 && !present[c]) {
       throw InputError(std::string("`quantization`: channel ") + StateName(c) +
+                       " is not in any log used in the fit");
+    }
+    if (o.fit_speed_scale[c] && !present[c]) {
+      throw InputError(std::string("`fit_speed_scale`: channel ") + StateName(c) +
                        " is not in any log used in the fit");
     }
     if (o.fit_offsets[c] && !present[c]) {
@@ -907,6 +918,7 @@ struct FitProblem {
   std::vector<int> residual_first_state;  // index of s_j among the state blocks
   std::vector<bool> residual_has_next;
   int num_states = 0;
+  SpeedScaleBlock speed;  // rotor-speed scales (speed_scale_block.h)
 };
 
 double ToTheta(const FitResult& res, int i, double p) {
@@ -1039,6 +1051,12 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
     fp->ordering->AddElementToGroup(pl.offsets.data(), 1);
     fp->blocks_in_order.push_back(pl.offsets.data());
   }
+  // The speed scales (speed_scale.h) after the offsets.
+  if (!fp->speed.empty()) {
+    problem.AddParameterBlock(fp->speed.theta.data(), static_cast<int>(fp->speed.theta.size()));
+    fp->ordering->AddElementToGroup(fp->speed.theta.data(), 1);
+    fp->blocks_in_order.push_back(fp->speed.theta.data());
+  }
   for (size_t l = 0; l < fp->logs.size(); ++l) {
     PreparedLog& pl = fp->logs[l];
     const int first_state_of_log = fp->num_states;
@@ -1053,11 +1071,18 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
       std::vector<double*> blocks = {pl.State(j), theta};
       if (data.continuity) blocks.push_back(pl.State(j + 1));
       ceres::CostFunction* cost = nullptr;
+      const bool scaled = fp->speed.Scales(pl.channels);
+      SegmentData inner = data;
+      if (scaled) inner.loss = LossType::kNone;  // SpeedScaleSegmentCost applies it
       if (pl.offsets.empty()) {
-        cost = new ShootingSegmentCost(data);
+        cost = new ShootingSegmentCost(inner);
       } else {
-        cost = new OffsetSegmentCost(data, pl.offset_channels);
+        cost = new OffsetSegmentCost(inner, pl.offset_channels);
         blocks.push_back(pl.offsets.data());
+      }
+      if (scaled) {
+        cost = fp->speed.Wrap(cost, data);
+        blocks.push_back(fp->speed.theta.data());
       }
       fp->residual_ids.push_back(problem.AddResidualBlock(cost, nullptr, blocks));
       fp->residual_log.push_back(static_cast<int>(l));
@@ -1180,6 +1205,7 @@ void CollectEstimate(const ParameterSpec& spec, FitProblem* fp, FitResult* res) 
     }
     res->logs.push_back(le);
   }
+  fp->speed.Collect(res);
 }
 
 // The status from the solver's termination and the estimate's domain; false
@@ -1233,7 +1259,8 @@ void ResidualStatistics(const FitProblem& fp, const std::vector<double>& residua
     for (int k = 0; k < d.NumMeasurementSamples(); ++k) {
       for (int c = 0; c < d.num_channels; ++c) {
         const int ch = d.channels[c];
-        const double r = residuals[row++] * pl.sigma[ch];
+        // A scaled channel's residual (x / q - y') / sigma' in rad/s at the fitted scale.
+        const double r = residuals[row++] * pl.sigma[ch] * fp.speed.Factor(ch);
         sum2[l][ch] += r * r;
         ++count[l][ch];
       }
@@ -1276,8 +1303,10 @@ void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) 
       for (int c = 0; c < d.num_channels; ++c) {
         const int ch = d.channels[c];
         // r = (x - y) / sigma; with an offset o the model's output is x + o.
-        res->logs[l].residuals[d.k_begin + static_cast<size_t>(k)](ch) =
-            -r[row++] * pl.sigma[ch] - res->logs[l].offset[ch];
+        // With a speed scale the model's output is x / q in y' units: q y' - x in rad/s.
+        const size_t ks = d.k_begin + static_cast<size_t>(k);
+        res->logs[l].residuals[ks](ch) = -r[row++] * pl.sigma[ch] - res->logs[l].offset[ch] +
+                                         (fp.speed.Factor(ch) - 1) * pl.log->x[ks](ch);
       }
     }
   }
@@ -1516,6 +1545,7 @@ void StoreOffsetErrors(const FitProblem& fp, const Identifiability& id, FitResul
     }
   }
   if (!undetermined.empty()) res->warnings.push_back(UndeterminedOffsetsWarning(undetermined));
+  fp.speed.StoreErrors(id.offsets, q, res);  // the speed scales follow the offsets
 }
 
 // Covariance, standard errors and correlation of the parameters from theta's
@@ -1570,9 +1600,13 @@ void AssessResidualLevel(FitResult* res) {
 }  // namespace
 
 FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
-                        const ParameterSpec& spec, const FitOptions& o) {
+                        const ParameterSpec& spec, const FitOptions& options) {
   FitResult res;
-  FitProblem fp = SetUpFit(logs, start, spec, o, &res);
+  // Rotor-speed scales (speed_scale.h): the fit runs on the logs at the start scale.
+  const SpeedScaleInput scaled = PrepareSpeedScaleInput(logs, options);
+  const FitOptions& o = scaled.active() ? scaled.options : options;
+  FitProblem fp = SetUpFit(scaled.active() ? scaled.fit_logs : logs, start, spec, o, &res);
+  fp.speed.Init(scaled, fp.measurements, &res.dof);
   const ceres::Solver::Summary summary = SolveFit(spec, o, &fp, &res);
   CollectEstimate(spec, &fp, &res);
   if (!SetSolverStatus(summary, o, &res)) return res;
@@ -1594,7 +1628,7 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   res.residual_variance = 2 * cost / static_cast<double>(res.dof);
   ResidualStatistics(fp, residuals, o, &res);
   SampleResiduals(fp, o, &res);
-  int num_offsets = 0;
+  int num_offsets = static_cast<int>(fp.speed.theta.size());  // offsets, then speed scales
   for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<int>(pl.offsets.size());
   const Identifiability id = AnalyseIdentifiability(&jac, o, num_offsets, &res);
   StoreOffsetErrors(fp, id, &res);
@@ -1609,6 +1643,7 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   const auto covariance_start = std::chrono::steady_clock::now();
   const RowMajorMatrix C = num_offsets > 0 ? ReducedInformationCovariance(fp.layout, id, &res)
                                            : ThetaCovariance(fp, jac, id, o, &res);
+  if (!fp.speed.empty()) res.covariance_info.message = SpeedScaleCovarianceNote();
   res.solver.covariance_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_start).count();
   ParameterCovariance(C, fp.layout, id, &res);

@@ -57,6 +57,34 @@ std::vector<int> ToFix(const FitResult& fit) {
   return {fix.begin(), fix.end()};
 }
 
+bool AnySpeedScale(const FitOptions& o) {
+  for (int c = 0; c < kNx; ++c) {
+    if (o.fit_speed_scale[c]) return true;
+  }
+  return false;
+}
+
+// The fitted speed scales (0 where none is fitted: ScaleSpeedColumns leaves
+// that column).
+std::array<double, kNx> FittedSpeedScales(const FitResult& fit) {
+  std::array<double, kNx> s{};
+  for (int c = 0; c < kNx; ++c) {
+    if (fit.speed_scale_fitted[c] && std::isfinite(fit.speed_scale[c]) && fit.speed_scale[c] > 0)
+      s[c] = fit.speed_scale[c];
+  }
+  return s;
+}
+
+// The scales' start of an --auto-fix round: the previous round's fit where it has one.
+std::array<double, kNx> ScaleStart(const FitResult& fit, const FitOptions& o) {
+  std::array<double, kNx> s = o.speed_scale_start;
+  const std::array<double, kNx> fitted = FittedSpeedScales(fit);
+  for (int c = 0; c < kNx; ++c) {
+    if (fitted[c] > 0) s[c] = fitted[c];
+  }
+  return s;
+}
+
 }  // namespace
 
 IdentifyResult Identify(const std::vector<IdentifyLog>& train,
@@ -87,16 +115,26 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   // ones, bounds and structure from the file); --auto-fix holds a parameter
   // at this start.
   Parameters anchor = start;
+  FitOptions fit_options = options.fit;
   if (options.init == InitKind::kAuto) {
     InitialEstimateOptions io = options.init_options;
     io.num_threads = options.fit.num_threads;
-    out.init_estimate = EstimateInitialParameters(fit_logs, start, spec, io);
+    if (AnySpeedScale(options.fit)) {
+      out.speed_scale_search =
+          SearchSpeedScale(fit_logs, start, spec, io, options.fit.fit_speed_scale);
+      out.speed_scale_searched = true;
+      out.init_estimate = out.speed_scale_search.estimate;
+      fit_options.speed_scale_start = out.speed_scale_search.scale;
+    } else {
+      out.init_estimate = EstimateInitialParameters(fit_logs, start, spec, io);
+    }
     anchor = out.init_estimate.start;
   }
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
   for (int round = 0;; ++round) {
-    out.fit = FitParameters(fit_logs, round_start, round_spec, options.fit);
+    out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options);
+    fit_options.speed_scale_start = ScaleStart(out.fit, fit_options);  // the next round's
     FitRound fr;
     fr.iterations = out.fit.solver.iterations;
     fr.final_cost = out.fit.solver.final_cost;
@@ -140,14 +178,17 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   const Parameters& p = out.fit.estimate;
   std::array<bool, kNx> channels = options.fit.use_channel;
   // With encoder offsets (offsets.h) the training logs are validated on their
-  // offset-corrected data, y - offset; held-out logs as logged.
-  std::vector<Log> corrected;
-  bool any_offset = false;
+  // offset-corrected data, y - offset; held-out logs as logged. With speed
+  // scales (speed_scale.h) every log with its rotor speeds in rad/s.
+  const std::array<double, kNx> speed = FittedSpeedScales(out.fit);
+  const bool any_scale = AnySpeedScale(options.fit);
+  std::vector<Log> corrected, held_out;
+  bool any_offset = any_scale;
   for (const LogEstimate& est : out.fit.logs) {
     for (int c = 0; c < kNx; ++c) any_offset = any_offset || est.offset_fitted[c];
   }
   for (size_t l = 0; any_offset && l < train.size(); ++l) {
-    corrected.push_back(train[l].log);
+    corrected.push_back(ScaleSpeedColumns(train[l].log, speed));
     const LogEstimate& est = out.fit.logs[l];
     for (StateVector& x : corrected.back().x) {
       for (int c = 0; c < kNx; ++c) {
@@ -156,6 +197,15 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     }
   }
   auto TrainLog = [&](size_t l) -> const Log& { return any_offset ? corrected[l] : train[l].log; };
+  for (size_t l = 0; any_scale && l < validate.size(); ++l) {
+    held_out.push_back(ScaleSpeedColumns(validate[l].log, speed));
+  }
+  auto HeldOutLog = [&](size_t l) -> const Log& { return any_scale ? held_out[l] : validate[l].log; };
+  FitOptions vfit = options.fit;  // noise levels in the validated logs' units
+  for (int c = 0; c < kNx; ++c) {
+    if (speed[c] > 0) vfit.noise_sigma[c] *= speed[c];
+    if (speed[c] > 0) vfit.quantization[c] *= speed[c];
+  }
   if (options.validate_training) {
     for (size_t l = 0; l < train.size(); ++l) {
       LogValidation v =
@@ -164,14 +214,15 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
       out.validation.push_back(std::move(v));
     }
   }
-  for (const IdentifyLog& l : validate) {
+  for (size_t h = 0; h < validate.size(); ++h) {
+    const IdentifyLog& l = validate[h];
     const InitialStateEstimate x0 =
-        EstimateInitialState(l.log, p, options.x0_window_seconds, options.fit);
+        EstimateInitialState(HeldOutLog(h), p, options.x0_window_seconds, vfit);
     if (!x0.ok) {
       out.warnings.push_back("held-out log " + l.name + ": " + x0.message +
                              "; using the first-row guess");
     }
-    LogValidation v = ValidateOnLog(l.name, l.log, p, x0.x0, channels, options.simulator);
+    LogValidation v = ValidateOnLog(l.name, HeldOutLog(h), p, x0.x0, channels, options.simulator);
     v.held_out = true;
     char buf[96];
     std::snprintf(buf, sizeof buf, "x0 fitted on the first %g s (parameters fixed)",
@@ -182,12 +233,12 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   PredictionOptions po;
   po.horizon_seconds = options.prediction_horizon_seconds;
   po.substeps = options.fit.substeps;
-  po.noise_sigma = options.fit.noise_sigma;
-  po.quantization = options.fit.quantization;
+  po.noise_sigma = vfit.noise_sigma;
+  po.quantization = vfit.quantization;
   po.simulator = options.simulator;
   for (size_t l = 0; l < out.validation.size(); ++l) {
     LogValidation& v = out.validation[l];
-    const Log& log = v.held_out ? validate[l - (options.validate_training ? train.size() : 0)].log
+    const Log& log = v.held_out ? HeldOutLog(l - (options.validate_training ? train.size() : 0))
                                 : TrainLog(l);
     v.prediction = PredictKStep(log, p, v.x0, channels, po);
     if (v.divergence.diverged) {

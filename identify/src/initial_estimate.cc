@@ -293,6 +293,7 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
     for (const Sample& s : samples) sum += s.acc(r) * s.acc(r);
     const double rms = std::sqrt(sum / static_cast<double>(samples.size()));
     weight[r] = rms > 0 ? 1.0 / rms : 1.0;
+    out.acceleration_rms[r] = rms;
   }
   for (int i = 0; i < kNumParameters; ++i) {
     const ParameterInfo& info = ParameterTable()[i];

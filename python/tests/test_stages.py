@@ -86,6 +86,8 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
      ["identify", "--loss", "square"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, fit_offsets=["alpha_v", "omega_m"]),
      ["identify", "--fit-offsets", "alpha_v,omega_m"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, fit_speed_scale=["omega_m", "alpha_v"]),
+     ["identify", "--fit-speed-scale", "omega_m,alpha_v"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, quantization={"alpha_v": -1}),
      ["identify", "--quantization", "alpha_v=-1"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, quantization="nonsense=0.003"),

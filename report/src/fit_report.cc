@@ -40,6 +40,34 @@ json OffsetsJson(const IdentifyResult& r) {
   return out;
 }
 
+bool HasSpeedScale(const FitResult& fit) {
+  for (int c = 0; c < kNx; ++c) {
+    if (fit.speed_scale_fitted[c]) return true;
+  }
+  return false;
+}
+
+// speed_scale.<channel> = {value, std (null: not determined), determined,
+// start, unit} (`fit_speed_scale`, speed_scale.h): rad/s = value x logged.
+json SpeedScaleJson(const IdentifyResult& r) {
+  json out = json::object();
+  for (int c = 0; c < kNx; ++c) {
+    if (!r.fit.speed_scale_fitted[c]) continue;
+    const bool det = r.fit.speed_scale_determined[c] && r.fit.ok();
+    out[StateName(c)] = {{"value", Num(r.fit.speed_scale[c])},
+                         {"std", det ? Num(r.fit.speed_scale_std_error[c]) : json(nullptr)},
+                         {"determined", det},
+                         {"start", Num(r.fit.speed_scale_start[c])},
+                         {"unit", "rad/s per logged unit"}};
+  }
+  if (r.speed_scale_searched) {
+    out["init_search"] = {{"candidates", r.speed_scale_search.candidates},
+                          {"criterion", Num(r.speed_scale_search.criterion)},
+                          {"seconds", Num(r.speed_scale_search.seconds)}};
+  }
+  return out;
+}
+
 std::string Fmt(const char* f, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v);
@@ -378,6 +406,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   j["prediction_rmse"] = prmse;
   j["logs"] = logs;
   j["offsets"] = OffsetsJson(r);
+  if (HasSpeedScale(r.fit)) j["speed_scale"] = SpeedScaleJson(r);
 
   json rounds = json::array();
   for (const FitRound& fr : r.rounds) {
@@ -445,6 +474,22 @@ std::string OffsetsTable(const IdentifyResult& r) {
   return out.str();
 }
 
+// The speed scales' table (`fit_speed_scale`).
+std::string SpeedScaleTable(const IdentifyResult& r) {
+  std::ostringstream out;
+  out << "\nrotor-speed scales (rad/s = scale x logged value; shared by every log):\n"
+      << "| channel | start | scale | std error |\n|---|---|---|---|\n";
+  for (int c = 0; c < kNx; ++c) {
+    if (!r.fit.speed_scale_fitted[c]) continue;
+    out << "| " << StateName(c) << " | " << Fmt("%.6g", r.fit.speed_scale_start[c]) << " | "
+        << Fmt("%.6g", r.fit.speed_scale[c]) << " | "
+        << (r.fit.speed_scale_determined[c] ? Fmt("%.3g", r.fit.speed_scale_std_error[c])
+                                            : "not determined")
+        << " |\n";
+  }
+  return out.str();
+}
+
 }  // namespace
 
 std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& options) {
@@ -499,6 +544,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
     out << line;
   }
   if (HasOffsets(fit) && analysed) out << OffsetsTable(r);
+  if (HasSpeedScale(fit) && analysed) out << SpeedScaleTable(r);
   if (fit.singular_values.size() > 0) {
     out << "\nsingular values of the scaled Jacobian (states profiled out):";
     for (int k = 0; k < fit.singular_values.size(); ++k) {

@@ -185,6 +185,13 @@ struct FitOptions {
   // Per-log encoder offsets (offsets.h): one unknown per training log and
   // listed channel (alpha_v, alpha_h only) that measures it.
   std::array<bool, kNx> fit_offsets{};
+  // Rotor speeds in arbitrary units (speed_scale.h): one scale per listed
+  // channel (omega_m, omega_t only), shared by every log: the model's rotor
+  // speed [rad/s] = scale x the logged value; its start speed_scale_start[c]
+  // (0: 1). A given noise_sigma / quantization of such a channel is in the
+  // logged unit.
+  std::array<bool, kNx> fit_speed_scale{};
+  std::array<double, kNx> speed_scale_start{};
   double continuity_sigma_ratio = 0.01;    // sigma^cont = ratio * sigma
   double identifiability_threshold = 0.5;  // relative std error above: not determined
   double rank_tolerance = 1e-8;            // sigma_k / sigma_max below: exact null direction
@@ -277,6 +284,15 @@ struct FitResult {
   CovarianceInfo covariance_info;
   SolverInfo solver;
   std::vector<LogEstimate> logs;
+  // Rotor-speed scales (FitOptions::fit_speed_scale; speed_scale.h) [rad/s
+  // per logged unit]: fitted where speed_scale_fitted; std error NaN where
+  // not determined. The sigma, residual_rms and residuals of a scaled channel
+  // are in rad/s at the start scale (sigma) resp. at the fitted scale.
+  std::array<bool, kNx> speed_scale_fitted{};
+  std::array<double, kNx> speed_scale_start{};
+  std::array<double, kNx> speed_scale{};
+  std::array<double, kNx> speed_scale_std_error{};
+  std::array<bool, kNx> speed_scale_determined{};
   std::vector<std::string> warnings;
   bool ok() const { return status == FitStatus::kConverged; }
   bool IsIdentifiable(int parameter) const;

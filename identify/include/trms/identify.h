@@ -23,6 +23,12 @@
 //    computed from the training logs (equation error), the fit starts there;
 //    --auto-fix then holds a parameter at that computed start. --init params
 //    (the default): the parameter file's values are the start.
+//  * fit.fit_speed_scale (speed_scale.h): with --init auto the scales' start
+//    comes from SearchSpeedScale, else fit.speed_scale_start. Every log,
+//    training and held-out, is validated (free run, x0 fit, k-step
+//    prediction, residual tests) with its rotor-speed columns times the
+//    fitted scales, i.e. in rad/s (a given noise level of those channels
+//    scaled alike).
 //  * Residual tests (residual_analysis.h) on every training log, of the
 //    output errors y - y_hat of the converged fit (the fitted segments, the
 //    output-error residuals the fit minimised): missed_channels lists the
@@ -35,6 +41,7 @@
 #include "trms/fit.h"
 #include "trms/initial_estimate.h"
 #include "trms/residual_analysis.h"
+#include "trms/speed_scale.h"
 #include "trms/validation.h"
 
 namespace trms {
@@ -91,6 +98,10 @@ struct IdentifyResult {
   Parameters initial;      // the user's start (INIT.yaml)
   InitKind init = InitKind::kParams;
   InitialEstimate init_estimate;  // --init auto: the start computed from the logs
+  // --init auto with fit.fit_speed_scale: the search for the scales' start
+  // (speed_scale.h); init_estimate is its regression at the chosen scales.
+  bool speed_scale_searched = false;
+  SpeedScaleSearch speed_scale_search;
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
   std::vector<int> auto_fixed;  // parameters fixed by --auto-fix (at their start value)

@@ -78,6 +78,9 @@ struct InitialEstimate {
   // computed start and at the parameter file's values.
   std::array<double, 4> equation_rms{};
   std::array<double, 4> start_equation_rms{};
+  // RMS of each measured acceleration over the samples [rad/s^2] (the
+  // acceleration form's weights are its inverse).
+  std::array<double, 4> acceleration_rms{};
   size_t num_samples = 0;           // samples in the regression
   int iterations = 0;               // Levenberg-Marquardt iterations (both passes)
   double seconds = 0;               // wall time [s]

@@ -31,6 +31,11 @@
 //                          training logs: {value, std_error (null when not
 //                          determined), determined, unit: "rad"}; {} without
 //                          offsets; held-out logs: not estimated
+//   speed_scale.<channel>  only with `fit_speed_scale` (speed_scale.h): {value,
+//                          std (null when not determined), determined, start,
+//                          unit}: rad/s = value x the logged rotor speed;
+//                          speed_scale.init_search {candidates, criterion,
+//                          seconds} with `init` auto
 //   solver                 {iterations, termination, message, seconds,
 //                           initial_cost, final_cost, rounds, linear_solver,
 //                           residuals, parameters}

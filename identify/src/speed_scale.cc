@@ -1,0 +1,336 @@
+#include "trms/speed_scale.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
+#include <limits>
+
+#include <ceres/jet.h>
+
+#include "trms/errors.h"
+
+#include "speed_scale_block.h"
+
+namespace trms {
+
+bool SpeedScaleChannelAllowed(int channel) { return channel == kOmegaM || channel == kOmegaT; }
+
+std::array<bool, kNx> ParseSpeedScaleChannels(const std::string& list) {
+  const std::string allowed = "(a speed scale is fitted on omega_m and omega_t only)";
+  std::array<bool, kNx> ch{};
+  try {
+    ch = ParseStateColumns(list, "fit_speed_scale");
+  } catch (const InputError&) {
+    throw InputError("`fit_speed_scale`: '" + list + "' names an unknown channel " + allowed);
+  }
+  bool any = false;
+  for (int c = 0; c < kNx; ++c) {
+    if (!ch[c]) continue;
+    if (!SpeedScaleChannelAllowed(c)) {
+      throw InputError("`fit_speed_scale`: '" + list + "': " + StateName(c) +
+                       " is not a rotor speed " + allowed);
+    }
+    any = true;
+  }
+  if (!any) throw InputError("`fit_speed_scale`: '" + list + "' names no channel " + allowed);
+  return ch;
+}
+
+Log ScaleSpeedColumns(const Log& log, const std::array<double, kNx>& scale) {
+  Log out = log;
+  for (StateVector& x : out.x) {
+    for (int c = 0; c < kNx; ++c) {
+      if (scale[c] > 0) x(c) *= scale[c];
+    }
+  }
+  return out;
+}
+
+SpeedScaleSegmentCost::SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction> inner,
+                                             const SegmentData& data,
+                                             const std::vector<int>& scale_channels)
+    : inner_(std::move(inner)), data_(data) {
+  TRMS_DEMAND(inner_ != nullptr && !scale_channels.empty());
+  num_inner_blocks_ = static_cast<int>(inner_->parameter_block_sizes().size());
+  scale_index_.assign(static_cast<size_t>(data.num_channels), -1);
+  for (int c = 0; c < data.num_channels; ++c) {
+    const auto it = std::find(scale_channels.begin(), scale_channels.end(), data.channels[c]);
+    if (it != scale_channels.end()) scale_index_[c] = static_cast<int>(it - scale_channels.begin());
+  }
+  set_num_residuals(inner_->num_residuals());
+  *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
+  mutable_parameter_block_sizes()->push_back(static_cast<int>(scale_channels.size()));
+}
+
+bool SpeedScaleSegmentCost::Evaluate(double const* const* parameters, double* residuals,
+                                     double** jacobians) const {
+  if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
+  const double* theta = parameters[num_inner_blocks_];
+  const std::vector<int32_t>& sizes = parameter_block_sizes();
+  const int ns = sizes.back();
+  double* J_scale = jacobians ? jacobians[num_inner_blocks_] : nullptr;
+  if (J_scale) std::fill(J_scale, J_scale + static_cast<size_t>(num_residuals()) * ns, 0.0);
+  const Log& log = *data_.log;
+  const int samples = data_.NumMeasurementSamples();
+  for (int k = 0; k < samples; ++k) {
+    const StateVector& y = log.x[data_.k_begin + static_cast<size_t>(k)];
+    for (int c = 0; c < data_.num_channels; ++c) {
+      const int row = k * data_.num_channels + c;
+      const int q = scale_index_[c];
+      double r = residuals[row];
+      double inner_factor = 1.0;  // d r / d r_inner
+      double d_theta = 0.0;       // d r / d theta_q
+      if (q >= 0) {
+        // r_inner = (x - y') / sigma'; r = (x / Q - y') / sigma', Q = exp(theta).
+        const int ch = data_.channels[c];
+        const double inv_sigma = data_.inv_sigma[ch];
+        const double inv_q = std::exp(-theta[q]);
+        const double x = r / inv_sigma + y(ch);
+        r = (x * inv_q - y(ch)) * inv_sigma;
+        inner_factor = inv_q;
+        d_theta = -x * inv_q * inv_sigma;
+      }
+      // The loss and its derivative d r~ / d r in one pass.
+      const ceres::Jet<double, 1> rl =
+          RobustResidual(ceres::Jet<double, 1>(r, 0), data_.loss, data_.loss_scale);
+      residuals[row] = rl.a;
+      if (!jacobians) continue;
+      const double g = rl.v[0];
+      for (int b = 0; b < num_inner_blocks_; ++b) {
+        if (!jacobians[b]) continue;
+        double* Jrow = jacobians[b] + static_cast<size_t>(row) * sizes[b];
+        for (int i = 0; i < sizes[b]; ++i) Jrow[i] *= g * inner_factor;
+      }
+      if (J_scale && q >= 0) J_scale[static_cast<size_t>(row) * ns + q] = g * d_theta;
+    }
+  }
+  return true;
+}
+
+SpeedScaleInput PrepareSpeedScaleInput(const std::vector<FitLog>& logs, const FitOptions& options) {
+  SpeedScaleInput in;
+  for (int c = 0; c < kNx; ++c) {
+    if (!options.fit_speed_scale[c]) continue;
+    in.channels.push_back(c);
+    in.start[c] = options.speed_scale_start[c] > 0 ? options.speed_scale_start[c] : 1.0;
+  }
+  if (!in.active()) return in;
+  in.options = options;
+  for (int c : in.channels) {
+    in.options.noise_sigma[c] *= in.start[c];
+    in.options.quantization[c] *= in.start[c];
+  }
+  in.logs.reserve(logs.size());  // fit_logs point into it
+  for (const FitLog& l : logs) {
+    TRMS_DEMAND(l.log != nullptr);
+    in.logs.push_back(ScaleSpeedColumns(*l.log, in.start));
+    in.fit_logs.push_back({l.name, &in.logs.back()});
+  }
+  return in;
+}
+
+std::string UndeterminedSpeedScaleWarning(const std::vector<std::string>& channels) {
+  if (channels.empty()) return "";
+  std::string list;
+  for (const std::string& n : channels) list += (list.empty() ? "" : ", ") + n;
+  return "`fit_speed_scale`: the rotor-speed scale of " + list +
+         " is not determined by these logs (only the rotor/beam coupling terms a6, a7 pin it: "
+         "excite the yaw and pitch rates more, or give the speeds in rad/s)";
+}
+
+std::vector<std::string> SpeedScaleHeader(const FitResult& fit) {
+  std::vector<std::string> out;
+  for (int c = 0; c < kNx; ++c) {
+    if (!fit.speed_scale_fitted[c]) continue;
+    char buf[160];
+    if (fit.speed_scale_determined[c]) {
+      std::snprintf(buf, sizeof buf, "%.6g (std error %.3g)", fit.speed_scale[c],
+                    fit.speed_scale_std_error[c]);
+    } else {
+      std::snprintf(buf, sizeof buf, "%.6g (not determined by these logs)", fit.speed_scale[c]);
+    }
+    out.push_back(std::string("`fit_speed_scale`: ") + StateName(c) + " [rad/s] = " + buf +
+                  " x the logged " + StateName(c) + "; the constants here are in rad/s");
+  }
+  return out;
+}
+
+std::string SpeedScaleCovarianceNote() {
+  return "with encoder offsets or speed scales: pseudo-inverse of the reduced information "
+         "(segment states, offsets and speed scales profiled out)";
+}
+
+namespace {
+
+// The regression at one set of scales; the criterion is +inf when it fails.
+struct Candidate {
+  std::array<double, kNx> scale{};
+  double criterion = std::numeric_limits<double>::infinity();
+  InitialEstimate estimate;
+  std::string error;  // why the regression failed
+};
+
+Candidate Evaluate(const std::vector<FitLog>& logs, const Parameters& base,
+                   const ParameterSpec& spec, const InitialEstimateOptions& options,
+                   const std::array<double, kNx>& scale) {
+  Candidate out;
+  out.scale = scale;
+  std::vector<Log> scaled;
+  scaled.reserve(logs.size());
+  std::vector<FitLog> fl;
+  for (const FitLog& l : logs) {
+    scaled.push_back(ScaleSpeedColumns(*l.log, scale));
+    fl.push_back({l.name, &scaled.back()});
+  }
+  try {
+    out.estimate = EstimateInitialParameters(fl, base, spec, options);
+  } catch (const InputError& e) {
+    out.error = e.what();  // this candidate's regression failed (or left the domain)
+    return out;
+  }
+  double c = 0;
+  for (int r = 0; r < 4; ++r) {
+    const double a = out.estimate.acceleration_rms[r];
+    if (a > 0) c += std::pow(out.estimate.equation_rms[r] / a, 2);
+  }
+  if (std::isfinite(c)) out.criterion = c;
+  return out;
+}
+
+}  // namespace
+
+SpeedScaleSearch SearchSpeedScale(const std::vector<FitLog>& logs, const Parameters& base,
+                                  const ParameterSpec& spec, const InitialEstimateOptions& options,
+                                  const std::array<bool, kNx>& channels) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SpeedScaleSearch out;
+  std::vector<int> listed;
+  for (int c = 0; c < kNx; ++c) {
+    if (channels[c]) listed.push_back(c);
+  }
+  TRMS_DEMAND(!listed.empty());
+  // Input errors are the logs', not a candidate's: reported as such.
+  for (const FitLog& l : logs) {
+    TRMS_DEMAND(l.log != nullptr);
+    CheckLogInput(*l.log, base, "the parameter file");
+  }
+  Candidate best;
+  std::string last_error;
+  auto consider = [&](const std::array<double, kNx>& scale) {
+    Candidate c = Evaluate(logs, base, spec, options, scale);
+    ++out.candidates;
+    if (!c.error.empty()) last_error = c.error;
+    if (c.criterion < best.criterion) best = std::move(c);
+  };
+  // One factor for all listed channels, half a decade apart over 1e-3 .. 1e3.
+  for (int k = -6; k <= 6; ++k) {
+    std::array<double, kNx> s{};
+    for (int c : listed) s[c] = std::pow(10.0, k / 2.0);
+    consider(s);
+  }
+  if (!std::isfinite(best.criterion)) {
+    throw InputError("`init` auto: the equation-error regression failed at every candidate "
+                     "`fit_speed_scale` factor in 1e-3 .. 1e3 (the last: " + last_error + ")");
+  }
+  // Then each channel alone: a golden-section search of log10(scale) within
+  // half a decade either side (the criterion is smooth there; a grid as fine
+  // would cost 4x the regressions).
+  constexpr double kGolden = 0.6180339887498949;
+  for (int c : listed) {
+    const std::array<double, kNx> centre = best.scale;
+    auto at = [&](double lg) {
+      std::array<double, kNx> s = centre;
+      s[c] = std::pow(10.0, lg);
+      Candidate cand = Evaluate(logs, base, spec, options, s);
+      ++out.candidates;
+      const double value = cand.criterion;
+      if (value < best.criterion) best = std::move(cand);
+      return value;
+    };
+    double a = std::log10(centre[c]) - 0.5, b = std::log10(centre[c]) + 0.5;
+    double x1 = b - kGolden * (b - a), x2 = a + kGolden * (b - a);
+    double f1 = at(x1), f2 = at(x2);
+    for (int it = 0; it < 6; ++it) {
+      if (f1 < f2) {
+        b = x2, x2 = x1, f2 = f1;
+        x1 = b - kGolden * (b - a);
+        f1 = at(x1);
+      } else {
+        a = x1, x1 = x2, f1 = f2;
+        x2 = a + kGolden * (b - a);
+        f2 = at(x2);
+      }
+    }
+  }
+  out.scale = best.scale;
+  out.criterion = best.criterion;
+  out.estimate = std::move(best.estimate);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace trms
+
+// ---------------------------------------------------------------------------
+// The fit's block (speed_scale_block.h)
+
+namespace trms {
+
+double SpeedScaleBlock::Factor(int c) const {
+  for (size_t q = 0; q < channels.size(); ++q) {
+    if (channels[q] == c) return std::exp(theta[q]);
+  }
+  return 1.0;
+}
+
+bool SpeedScaleBlock::Scales(const std::array<bool, kNx>& measured) const {
+  for (int c : channels) {
+    if (measured[c]) return true;
+  }
+  return false;
+}
+
+void SpeedScaleBlock::Init(const SpeedScaleInput& in, long measurements, long* dof) {
+  if (!in.active()) return;
+  channels = in.channels;
+  start = in.start;
+  theta.assign(channels.size(), 0.0);
+  *dof -= static_cast<long>(channels.size());
+  if (*dof <= 0) {
+    throw InputError("identify: " + std::to_string(measurements) +
+                     " measurements for the parameters, initial states and `fit_speed_scale` "
+                     "scales: too little data (give longer logs or fix parameters)");
+  }
+}
+
+ceres::CostFunction* SpeedScaleBlock::Wrap(ceres::CostFunction* inner,
+                                           const SegmentData& data) const {
+  return new SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction>(inner), data, channels);
+}
+
+void SpeedScaleBlock::Collect(FitResult* res) const {
+  for (int c : channels) {
+    res->speed_scale_fitted[c] = true;
+    res->speed_scale_start[c] = start[c];
+    res->speed_scale[c] = start[c] * Factor(c);
+    res->speed_scale_std_error[c] = std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+void SpeedScaleBlock::StoreErrors(const OffsetInformation& info, size_t first,
+                                  FitResult* res) const {
+  // theta = log q: its standard error is relative.
+  std::vector<std::string> weak;
+  size_t q = first;
+  for (int c : channels) {
+    TRMS_DEMAND(q < info.std_error.size());
+    res->speed_scale_determined[c] = info.determined[q];
+    res->speed_scale_std_error[c] = res->speed_scale[c] * info.std_error[q];
+    if (!info.determined[q]) weak.push_back(StateName(c));
+    ++q;
+  }
+  if (!weak.empty()) res->warnings.push_back(UndeterminedSpeedScaleWarning(weak));
+}
+
+}  // namespace trms

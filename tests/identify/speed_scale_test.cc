@@ -1,0 +1,212 @@
+// Tests of the rotor-speed scales (speed_scale.h, `fit_speed_scale`): the
+// wrapped cost against the segment cost on the rescaled log, recovery of a
+// known tacho scale on synthetic voltage logs of the example model, the
+// `init` auto search, bad input.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+#include "trms/errors.h"
+#include "trms/experiment.h"
+#include "trms/fit.h"
+#include "trms/speed_scale.h"
+
+namespace trms {
+namespace {
+
+using testing::SourcePath;
+
+Parameters Example() { return LoadParameters(SourcePath("data/params/voltage_example.yaml")); }
+
+// A PRBS experiment around the hover of `p` (CVODE), every channel measured
+// with noise 1e-4 x NoiseScale (0.01 rad/s on the rotor speeds), the logged
+// rotor speeds multiplied by `factor_m`, `factor_t` (a tacho's unit).
+Log MakeLog(const Parameters& p, uint64_t seed, double duration, double factor_m,
+            double factor_t) {
+  const Equilibrium hover = ComputeEquilibrium(p, 0, 0);
+  EXPECT_TRUE(hover.converged);
+  ExcitationOptions eo = DefaultExcitation(p);  // in volts
+  eo.type = ExcitationType::kPrbs;
+  eo.duration = duration;
+  eo.seed = seed;
+  const Log inputs = InputsFromExcitation(MakeExcitation(hover.u, eo));
+  ExperimentOptions xo;
+  xo.simulator.rtol = 1e-9;
+  xo.simulator.atol = 1e-11;
+  xo.noise_sigma = 1e-4;
+  xo.noise_seed = seed;
+  Log log = SimulateExperiment(p, hover.x, inputs, xo);
+  log.input = p.structure.input;
+  for (StateVector& x : log.x) {
+    x(kOmegaM) *= factor_m;
+    x(kOmegaT) *= factor_t;
+  }
+  log.source = "scaled_" + std::to_string(seed);
+  return log;
+}
+
+// The wrapped cost at q = exp(theta) equals ShootingSegmentCost on the log
+// with its rotor speeds times q and their noise levels times q (the same
+// residuals and state / parameter Jacobians); the theta Jacobian matches a
+// central difference.
+TEST(SpeedScaleSegmentCost, MatchesTheRescaledLogAndFiniteDifferences) {
+  const Parameters truth = Example();
+  const Log log = MakeLog(truth, 5, 2.0, 0.5, 2.0);
+  const std::array<double, 2> theta_s = {std::log(2.0), std::log(0.5)};  // omega_m, omega_t
+  Log rescaled = log;
+  for (StateVector& x : rescaled.x) {
+    x(kOmegaM) *= std::exp(theta_s[0]);
+    x(kOmegaT) *= std::exp(theta_s[1]);
+  }
+  for (LossType loss : {LossType::kNone, LossType::kHuber}) {
+    SegmentData d;
+    d.log = &log;
+    d.k_begin = 40;
+    d.k_end = 70;
+    d.continuity = true;
+    for (int ch : {kAlphaV, kAlphaH, kOmegaM, kOmegaT}) {
+      d.channels[d.num_channels++] = ch;
+      d.inv_sigma[ch] = 1.0 / (1e-3 * NoiseScale(ch));
+    }
+    for (int i = 0; i < kNx; ++i) d.inv_sigma_continuity[i] = 1.0 / (1e-5 * NoiseScale(i));
+    d.loss = loss;
+    d.loss_scale = 1.0;
+    std::array<double, kNumParameters> theta{};
+    for (int i = 0; i < kNumParameters; ++i) {
+      d.scale[i] = std::abs(truth[i]) > 0 ? std::abs(truth[i]) : 1.0;
+      theta[i] = truth[i] / d.scale[i] * 1.02;
+    }
+    d.constant = truth;
+    SegmentData plain = d;
+    plain.loss = LossType::kNone;
+    const SpeedScaleSegmentCost cost(std::make_unique<ShootingSegmentCost>(plain), d,
+                                     {kOmegaM, kOmegaT});
+    SegmentData ref_data = d;
+    ref_data.log = &rescaled;
+    ref_data.inv_sigma[kOmegaM] /= std::exp(theta_s[0]);
+    ref_data.inv_sigma[kOmegaT] /= std::exp(theta_s[1]);
+    const ShootingSegmentCost ref(ref_data);
+
+    StateVector s0 = log.x[40];
+    s0(kOmegaM) *= 2.0 / 0.5;  // model units: q x logged
+    s0(kOmegaT) *= 0.5 / 2.0;
+    StateVector s1 = log.x[70];
+    std::array<double, 2> ts = theta_s;
+    const int n = cost.num_residuals();
+    ASSERT_EQ(n, ref.num_residuals());
+    std::vector<double> r(n), rr(n);
+    std::vector<double> Js0(n * kNx), Jth(n * kNumParameters), Js1(n * kNx), Jq(n * 2);
+    std::vector<double> Rs0(n * kNx), Rth(n * kNumParameters), Rs1(n * kNx);
+    const double* params[] = {s0.data(), theta.data(), s1.data(), ts.data()};
+    double* jac[] = {Js0.data(), Jth.data(), Js1.data(), Jq.data()};
+    ASSERT_TRUE(cost.Evaluate(params, r.data(), jac));
+    double* rjac[] = {Rs0.data(), Rth.data(), Rs1.data()};
+    ASSERT_TRUE(ref.Evaluate(params, rr.data(), rjac));
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(r[i], rr[i], 1e-7 * (1 + std::abs(rr[i]))) << i;
+    for (size_t i = 0; i < Js0.size(); ++i) EXPECT_NEAR(Js0[i], Rs0[i], 1e-7 * (1 + std::abs(Rs0[i])));
+    for (size_t i = 0; i < Jth.size(); ++i) EXPECT_NEAR(Jth[i], Rth[i], 1e-7 * (1 + std::abs(Rth[i])));
+    for (size_t i = 0; i < Js1.size(); ++i) EXPECT_NEAR(Js1[i], Rs1[i], 1e-9 * (1 + std::abs(Rs1[i])));
+    for (int q = 0; q < 2; ++q) {
+      const double h = 1e-6;
+      std::array<double, 2> tp = ts, tm = ts;
+      tp[q] += h;
+      tm[q] -= h;
+      std::vector<double> rp(n), rm(n);
+      const double* pp[] = {s0.data(), theta.data(), s1.data(), tp.data()};
+      const double* pm[] = {s0.data(), theta.data(), s1.data(), tm.data()};
+      ASSERT_TRUE(cost.Evaluate(pp, rp.data(), nullptr));
+      ASSERT_TRUE(cost.Evaluate(pm, rm.data(), nullptr));
+      for (int i = 0; i < n; ++i) {
+        const double fd = (rp[i] - rm[i]) / (2 * h);
+        EXPECT_NEAR(Jq[i * 2 + q], fd, 1e-5 * (1 + std::abs(fd))) << "row " << i << " q " << q;
+      }
+    }
+  }
+}
+
+// A tail tacho in a unit 1 / 1.25 of rad/s, the fit started from the true
+// constants at scale 1 (25 % off): it converges and recovers the scale
+// within 3 standard errors, and every determined constant as well.
+TEST(FitSpeedScale, RecoversTheTailRotorScale) {
+  const Parameters truth = Example();
+  const double factor = 1.05;  // logged = factor x rad/s
+  const Log a = MakeLog(truth, 11, 6.0, 1.0, factor);
+  const Log b = MakeLog(truth, 12, 6.0, 1.0, factor);
+  FitOptions o;
+  o.fit_speed_scale[kOmegaT] = true;
+  o.num_threads = 2;
+  const ParameterSpec spec = ParameterSpec::Default(truth.structure);
+  const FitResult fit = FitParameters({{"a", &a}, {"b", &b}}, truth, spec, o);
+  ASSERT_TRUE(fit.ok()) << fit.message;
+  EXPECT_LT(fit.residual_variance, 1.5);
+  ASSERT_TRUE(fit.speed_scale_fitted[kOmegaT]);
+  EXPECT_FALSE(fit.speed_scale_fitted[kOmegaM]);
+  ASSERT_TRUE(fit.speed_scale_determined[kOmegaT]);
+  const double se = fit.speed_scale_std_error[kOmegaT];
+  EXPECT_GT(se, 0);
+  EXPECT_LE(std::abs(fit.speed_scale[kOmegaT] - 1 / factor), 3 * se)
+      << fit.speed_scale[kOmegaT] << " +- " << se;
+  for (size_t q = 0; q < fit.free.size(); ++q) {
+    const int i = fit.free[q];
+    if (!fit.IsIdentifiable(i) || !std::isfinite(fit.std_error[q])) continue;
+    EXPECT_LE(std::abs(fit.estimate[i] - truth[i]), 3 * fit.std_error[q] + 1e-12)
+        << ParameterTable()[i].name;
+  }
+  // The per-sample residuals of the scaled channel are in rad/s at the fitted
+  // scale: their RMS is the noise level (0.01 rad/s), not the scale's error.
+  EXPECT_LT(fit.logs[0].residual_rms[kOmegaT], 0.02);
+}
+
+// `init` auto's search on an 8 s log with the tail rotor logged x 0.02: the
+// tail's scale start lands within 10 % of 50 (on 2 x 4 s logs it did not:
+// 72.6, docs/identify.md).
+TEST(SearchSpeedScale, FindsTheTailRotorScale) {
+  const Parameters truth = Example();
+  const Log a = MakeLog(truth, 21, 8.0, 1.0, 0.02);
+  std::array<bool, kNx> ch{};
+  ch[kOmegaT] = true;
+  InitialEstimateOptions io;
+  io.num_threads = 2;
+  const SpeedScaleSearch s = SearchSpeedScale({{"a", &a}}, truth,
+                                              ParameterSpec::Default(truth.structure), io, ch);
+  EXPECT_NEAR(s.scale[kOmegaT] / 50, 1.0, 0.1) << s.scale[kOmegaT];
+  EXPECT_EQ(s.scale[kOmegaM], 0.0);
+  EXPECT_EQ(s.candidates, 13 + 8);
+  EXPECT_TRUE(std::isfinite(s.criterion));
+}
+
+TEST(ParseSpeedScaleChannels, NamesTheFieldAndTheValue) {
+  const std::array<bool, kNx> both = ParseSpeedScaleChannels("omega_m,omega_t");
+  EXPECT_TRUE(both[kOmegaM] && both[kOmegaT] && !both[kAlphaV]);
+  for (const char* bad : {"alpha_v", "omega_x", "tau_m", "omega_m,dalpha_h", ""}) {
+    try {
+      ParseSpeedScaleChannels(bad);
+      ADD_FAILURE() << bad;
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("`fit_speed_scale`"), std::string::npos) << m;
+      EXPECT_NE(m.find(std::string("'") + bad + "'"), std::string::npos) << m;
+    }
+  }
+}
+
+TEST(FitSpeedScale, AChannelInNoLogIsAnError) {
+  const Parameters truth = Example();
+  Log a = MakeLog(truth, 31, 3.0, 1.0, 1.0);
+  a.measured[kOmegaM] = false;
+  FitOptions o;
+  o.fit_speed_scale[kOmegaM] = true;
+  try {
+    FitParameters({{"a", &a}}, truth, ParameterSpec::Default(truth.structure), o);
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("`fit_speed_scale`: channel omega_m is not in any log"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace trms
