@@ -7,6 +7,12 @@
 
 #include "trms/errors.h"
 
+#if defined(__GNUC__)
+#define TRMS_FLATTEN __attribute__((flatten))
+#else
+#define TRMS_FLATTEN
+#endif
+
 namespace trms {
 
 namespace {
@@ -24,8 +30,11 @@ bool AugmentedRate(const ceres::Jet<double, N>* z, const ceres::Jet<double, N>* 
 }
 
 // One classical RK4 step of length h on z (the Jets carry dz/dz0).
+// Flattened: GCC leaves the 10-wide Jets' vector arithmetic out of line
+// (perf: ~16 % of BM_ControllerStepEkf in those calls); inlining every call
+// of the step into it is faster.
 template <int N>
-bool Rk4Step(ceres::Jet<double, N>* z, const ceres::Jet<double, N>* u,
+TRMS_FLATTEN bool Rk4Step(ceres::Jet<double, N>* z, const ceres::Jet<double, N>* u,
              const ParameterSet<ceres::Jet<double, N>>& p, double h) {
   ceres::Jet<double, N> k1[N], k2[N], k3[N], k4[N], tmp[N];
   if (!AugmentedRate<N>(z, u, p, k1)) return false;
