@@ -10,29 +10,15 @@
 
 #include "trms/errors.h"
 
+#include "channel_subset.h"
+
 namespace trms {
 
 bool OffsetChannelAllowed(int channel) { return channel == kAlphaV || channel == kAlphaH; }
 
 std::array<bool, kNx> ParseOffsetChannels(const std::string& list) {
-  const std::string allowed = "(encoder offsets are fitted on alpha_v and alpha_h only)";
-  std::array<bool, kNx> ch{};
-  try {
-    ch = ParseStateColumns(list, "fit_offsets");
-  } catch (const InputError&) {
-    throw InputError("`fit_offsets`: '" + list + "' names an unknown channel " + allowed);
-  }
-  bool any = false;
-  for (int c = 0; c < kNx; ++c) {
-    if (!ch[c]) continue;
-    if (!OffsetChannelAllowed(c)) {
-      throw InputError("`fit_offsets`: '" + list + "': " + StateName(c) +
-                       " is not an encoder angle " + allowed);
-    }
-    any = true;
-  }
-  if (!any) throw InputError("`fit_offsets`: '" + list + "' names no channel " + allowed);
-  return ch;
+  return ParseChannelSubset(list, {"fit_offsets", OffsetChannelAllowed, "an encoder angle",
+                                   "(encoder offsets are fitted on alpha_v and alpha_h only)"});
 }
 
 OffsetSegmentCost::OffsetSegmentCost(const SegmentData& data,
@@ -42,11 +28,7 @@ OffsetSegmentCost::OffsetSegmentCost(const SegmentData& data,
   plain.loss = LossType::kNone;
   inner_ = std::make_unique<ShootingSegmentCost>(plain);
   num_inner_blocks_ = data.continuity ? 3 : 2;
-  offset_index_.assign(static_cast<size_t>(data.num_channels), -1);
-  for (int c = 0; c < data.num_channels; ++c) {
-    const auto it = std::find(offset_channels.begin(), offset_channels.end(), data.channels[c]);
-    if (it != offset_channels.end()) offset_index_[c] = static_cast<int>(it - offset_channels.begin());
-  }
+  offset_index_ = SubsetSlotIndex(data, offset_channels);
   TRMS_DEMAND(!offset_channels.empty());
   set_num_residuals(inner_->num_residuals());
   *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();

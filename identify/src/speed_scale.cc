@@ -10,6 +10,7 @@
 
 #include "trms/errors.h"
 
+#include "channel_subset.h"
 #include "speed_scale_block.h"
 
 namespace trms {
@@ -17,24 +18,8 @@ namespace trms {
 bool SpeedScaleChannelAllowed(int channel) { return channel == kOmegaM || channel == kOmegaT; }
 
 std::array<bool, kNx> ParseSpeedScaleChannels(const std::string& list) {
-  const std::string allowed = "(a speed scale is fitted on omega_m and omega_t only)";
-  std::array<bool, kNx> ch{};
-  try {
-    ch = ParseStateColumns(list, "fit_speed_scale");
-  } catch (const InputError&) {
-    throw InputError("`fit_speed_scale`: '" + list + "' names an unknown channel " + allowed);
-  }
-  bool any = false;
-  for (int c = 0; c < kNx; ++c) {
-    if (!ch[c]) continue;
-    if (!SpeedScaleChannelAllowed(c)) {
-      throw InputError("`fit_speed_scale`: '" + list + "': " + StateName(c) +
-                       " is not a rotor speed " + allowed);
-    }
-    any = true;
-  }
-  if (!any) throw InputError("`fit_speed_scale`: '" + list + "' names no channel " + allowed);
-  return ch;
+  return ParseChannelSubset(list, {"fit_speed_scale", SpeedScaleChannelAllowed, "a rotor speed",
+                                   "(a speed scale is fitted on omega_m and omega_t only)"});
 }
 
 Log ScaleSpeedColumns(const Log& log, const std::array<double, kNx>& scale) {
@@ -53,11 +38,7 @@ SpeedScaleSegmentCost::SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction
     : inner_(std::move(inner)), data_(data) {
   TRMS_DEMAND(inner_ != nullptr && !scale_channels.empty());
   num_inner_blocks_ = static_cast<int>(inner_->parameter_block_sizes().size());
-  scale_index_.assign(static_cast<size_t>(data.num_channels), -1);
-  for (int c = 0; c < data.num_channels; ++c) {
-    const auto it = std::find(scale_channels.begin(), scale_channels.end(), data.channels[c]);
-    if (it != scale_channels.end()) scale_index_[c] = static_cast<int>(it - scale_channels.begin());
-  }
+  scale_index_ = SubsetSlotIndex(data, scale_channels);
   set_num_residuals(inner_->num_residuals());
   *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
   mutable_parameter_block_sizes()->push_back(static_cast<int>(scale_channels.size()));
