@@ -1297,6 +1297,7 @@ void SampleResiduals(const FitProblem& fp, const FitOptions& o, FitResult* res) 
     const SegmentFunctor f(d);
     std::vector<double> state(pl.states.begin() + static_cast<long>(kNx * j),
                               pl.states.begin() + static_cast<long>(kNx * (j + 1)));
+    if (fp.speed.Scales(pl.channels)) fp.speed.ToModelUnits(state.data());  // x~ -> rad/s
     if (!f(state.data(), fp.theta.data(), r.data())) continue;
     size_t row = 0;
     for (int k = 0; k < d.NumMeasurementSamples(); ++k) {

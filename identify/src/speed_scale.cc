@@ -39,6 +39,7 @@ SpeedScaleSegmentCost::SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction
   TRMS_DEMAND(inner_ != nullptr && !scale_channels.empty());
   num_inner_blocks_ = static_cast<int>(inner_->parameter_block_sizes().size());
   scale_index_ = SubsetSlotIndex(data, scale_channels);
+  scale_channels_ = scale_channels;
   set_num_residuals(inner_->num_residuals());
   *mutable_parameter_block_sizes() = inner_->parameter_block_sizes();
   mutable_parameter_block_sizes()->push_back(static_cast<int>(scale_channels.size()));
@@ -46,44 +47,87 @@ SpeedScaleSegmentCost::SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction
 
 bool SpeedScaleSegmentCost::Evaluate(double const* const* parameters, double* residuals,
                                      double** jacobians) const {
-  if (!inner_->Evaluate(parameters, residuals, jacobians)) return false;
   const double* theta = parameters[num_inner_blocks_];
   const std::vector<int32_t>& sizes = parameter_block_sizes();
   const int ns = sizes.back();
+  std::array<double, kNx> q{};  // x = q x~ per state component
+  q.fill(1.0);
+  for (size_t i = 0; i < scale_channels_.size(); ++i) q[scale_channels_[i]] = std::exp(theta[i]);
+  // The segment states in rad/s: blocks 0 (s_j) and, with continuity, 2 (s_{j+1}).
+  const int state_blocks[2] = {0, data_.continuity ? 2 : -1};
+  std::array<std::array<double, kNx>, 2> s{};
+  std::vector<const double*> inner_params(parameters, parameters + num_inner_blocks_);
+  for (int b = 0; b < 2; ++b) {
+    if (state_blocks[b] < 0) continue;
+    for (int i = 0; i < kNx; ++i) s[b][i] = q[i] * parameters[state_blocks[b]][i];
+    inner_params[state_blocks[b]] = s[b].data();
+  }
   double* J_scale = jacobians ? jacobians[num_inner_blocks_] : nullptr;
+  // The state Jacobians are needed for theta's even when Ceres does not ask for them.
+  std::array<std::vector<double>, 2> own;
+  std::vector<double*> inner_jac;
+  if (jacobians) {
+    inner_jac.assign(jacobians, jacobians + num_inner_blocks_);
+    for (int b = 0; b < 2; ++b) {
+      const int blk = state_blocks[b];
+      if (blk < 0 || inner_jac[blk] || !J_scale) continue;
+      own[b].assign(static_cast<size_t>(num_residuals()) * kNx, 0.0);
+      inner_jac[blk] = own[b].data();
+    }
+  }
+  if (!inner_->Evaluate(inner_params.data(), residuals, jacobians ? inner_jac.data() : nullptr))
+    return false;
   if (J_scale) std::fill(J_scale, J_scale + static_cast<size_t>(num_residuals()) * ns, 0.0);
   const Log& log = *data_.log;
   const int samples = data_.NumMeasurementSamples();
-  for (int k = 0; k < samples; ++k) {
-    const StateVector& y = log.x[data_.k_begin + static_cast<size_t>(k)];
-    for (int c = 0; c < data_.num_channels; ++c) {
-      const int row = k * data_.num_channels + c;
-      const int q = scale_index_[c];
+  const int measurement_rows = samples * data_.num_channels;
+  for (int row = 0; row < num_residuals(); ++row) {
+    double inner_factor = 1.0;  // d r / d r_inner
+    double d_theta_own = 0.0;   // d r / d theta_q through the measurement itself
+    int own_q = -1;
+    double g = 1.0;             // the loss' d r~ / d r (continuity rows: none)
+    if (row < measurement_rows) {
+      const int k = row / data_.num_channels, c = row % data_.num_channels;
+      const StateVector& y = log.x[data_.k_begin + static_cast<size_t>(k)];
       double r = residuals[row];
-      double inner_factor = 1.0;  // d r / d r_inner
-      double d_theta = 0.0;       // d r / d theta_q
-      if (q >= 0) {
+      own_q = scale_index_[c];
+      if (own_q >= 0) {
         // r_inner = (x - y') / sigma'; r = (x / Q - y') / sigma', Q = exp(theta).
         const int ch = data_.channels[c];
         const double inv_sigma = data_.inv_sigma[ch];
-        const double inv_q = std::exp(-theta[q]);
+        const double inv_q = 1.0 / q[ch];
         const double x = r / inv_sigma + y(ch);
         r = (x * inv_q - y(ch)) * inv_sigma;
         inner_factor = inv_q;
-        d_theta = -x * inv_q * inv_sigma;
+        d_theta_own = -x * inv_q * inv_sigma;
       }
       // The loss and its derivative d r~ / d r in one pass.
       const ceres::Jet<double, 1> rl =
           RobustResidual(ceres::Jet<double, 1>(r, 0), data_.loss, data_.loss_scale);
       residuals[row] = rl.a;
-      if (!jacobians) continue;
-      const double g = rl.v[0];
-      for (int b = 0; b < num_inner_blocks_; ++b) {
-        if (!jacobians[b]) continue;
-        double* Jrow = jacobians[b] + static_cast<size_t>(row) * sizes[b];
-        for (int i = 0; i < sizes[b]; ++i) Jrow[i] *= g * inner_factor;
+      g = rl.v[0];
+    }
+    if (!jacobians) continue;
+    const double f = g * inner_factor;
+    if (J_scale) {
+      double* Jq = J_scale + static_cast<size_t>(row) * ns;
+      if (own_q >= 0) Jq[own_q] += g * d_theta_own;
+      // Through the states: d s_b[ch] / d theta_i = s_b[ch].
+      for (int b = 0; b < 2; ++b) {
+        const int blk = state_blocks[b];
+        if (blk < 0) continue;
+        const double* Jrow = inner_jac[blk] + static_cast<size_t>(row) * kNx;
+        for (size_t i = 0; i < scale_channels_.size(); ++i) {
+          const int ch = scale_channels_[i];
+          Jq[i] += f * Jrow[ch] * s[b][ch];
+        }
       }
-      if (J_scale && q >= 0) J_scale[static_cast<size_t>(row) * ns + q] = g * d_theta;
+    }
+    for (int b = 0; b < num_inner_blocks_; ++b) {
+      if (!jacobians[b]) continue;
+      const bool is_state = b == state_blocks[0] || b == state_blocks[1];
+      double* Jrow = jacobians[b] + static_cast<size_t>(row) * sizes[b];
+      for (int i = 0; i < sizes[b]; ++i) Jrow[i] *= f * (is_state ? q[i] : 1.0);
     }
   }
   return true;
@@ -183,7 +227,8 @@ Candidate Evaluate(const std::vector<FitLog>& logs, const Parameters& base,
 
 SpeedScaleSearch SearchSpeedScale(const std::vector<FitLog>& logs, const Parameters& base,
                                   const ParameterSpec& spec, const InitialEstimateOptions& options,
-                                  const std::array<bool, kNx>& channels) {
+                                  const std::array<bool, kNx>& channels,
+                                  double coupling_trust) {
   const auto t0 = std::chrono::steady_clock::now();
   SpeedScaleSearch out;
   std::vector<int> listed;
@@ -204,21 +249,43 @@ SpeedScaleSearch SearchSpeedScale(const std::vector<FitLog>& logs, const Paramet
     if (!c.error.empty()) last_error = c.error;
     if (c.criterion < best.criterion) best = std::move(c);
   };
-  // One factor for all listed channels, half a decade apart over 1e-3 .. 1e3.
-  for (int k = -6; k <= 6; ++k) {
-    std::array<double, kNx> s{};
-    for (int c : listed) s[c] = std::pow(10.0, k / 2.0);
-    consider(s);
+  // First the rotor equations' coupling (EstimateScaleFromCoupling): where it
+  // pins a channel's scale to a relative standard error <= coupling_trust,
+  // that is the channel's start. The criterion below hardly sees the main
+  // rotor's scale (it put it 6x off on docs/identify.md's example).
+  std::array<double, kNx> fixed{};
+  std::vector<int> searched;
+  for (int c : listed) {
+    out.coupling[c] = EstimateScaleFromCoupling(logs, c);
+    out.from_coupling[c] =
+        out.coupling[c].ok && out.coupling[c].relative_std <= coupling_trust;
+    if (out.from_coupling[c]) {
+      fixed[c] = out.coupling[c].scale;
+    } else {
+      searched.push_back(c);
+    }
+  }
+  if (searched.empty()) {
+    consider(fixed);
+  } else {
+    // One factor for the other channels, half a decade apart over 1e-3 .. 1e3.
+    for (int k = -6; k <= 6; ++k) {
+      std::array<double, kNx> s = fixed;
+      for (int c : searched) s[c] = std::pow(10.0, k / 2.0);
+      consider(s);
+    }
   }
   if (!std::isfinite(best.criterion)) {
-    throw InputError("`init` auto: the equation-error regression failed at every candidate "
-                     "`fit_speed_scale` factor in 1e-3 .. 1e3 (the last: " + last_error + ")");
+    throw InputError(std::string("`init` auto: the equation-error regression failed at ") +
+                     (searched.empty() ? "the `fit_speed_scale` scales of the rotor coupling"
+                                       : "every candidate `fit_speed_scale` factor in 1e-3 .. 1e3") +
+                     " (the last: " + last_error + ")");
   }
   // Then each channel alone: a golden-section search of log10(scale) within
   // half a decade either side (the criterion is smooth there; a grid as fine
   // would cost 4x the regressions).
   constexpr double kGolden = 0.6180339887498949;
-  for (int c : listed) {
+  for (int c : searched) {
     const std::array<double, kNx> centre = best.scale;
     auto at = [&](double lg) {
       std::array<double, kNx> s = centre;
@@ -290,7 +357,16 @@ ceres::CostFunction* SpeedScaleBlock::Wrap(ceres::CostFunction* inner,
   return new SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction>(inner), data, channels);
 }
 
+void SpeedScaleBlock::ToModelUnits(double* state) const {
+  for (int c : channels) state[c] *= Factor(c);
+}
+
 void SpeedScaleBlock::Collect(FitResult* res) const {
+  for (LogEstimate& le : res->logs) {
+    if (!Scales(le.channels)) continue;  // its segments are not wrapped: already rad/s
+    for (StateVector& x : le.segment_states) ToModelUnits(x.data());
+    if (!le.segment_states.empty()) le.x0 = le.segment_states.front();
+  }
   for (int c : channels) {
     res->speed_scale_fitted[c] = true;
     res->speed_scale_start[c] = start[c];

@@ -32,7 +32,11 @@ struct SpeedScaleBlock {
   void Init(const SpeedScaleInput& in, long measurements, long* dof);
   // `inner` (without the loss) wrapped by SpeedScaleSegmentCost; owns it.
   ceres::CostFunction* Wrap(ceres::CostFunction* inner, const SegmentData& data) const;
-  // The fitted values into *res.
+  // A segment state x~ as the fit holds it for a log with a scaled channel
+  // (SpeedScaleSegmentCost) -> the state in rad/s (each scaled rotor speed
+  // times q).
+  void ToModelUnits(double* state) const;
+  // The fitted values into *res; its logs' segment states and x0 into rad/s.
   void Collect(FitResult* res) const;
   // Standard errors from the profiled information (the scales' entries start
   // at `first`, after the offsets); a warning for the undetermined ones.

@@ -64,6 +64,19 @@ json SpeedScaleJson(const IdentifyResult& r) {
     out["init_search"] = {{"candidates", r.speed_scale_search.candidates},
                           {"criterion", Num(r.speed_scale_search.criterion)},
                           {"seconds", Num(r.speed_scale_search.seconds)}};
+    // The rotor equations' coupling estimate per channel (speed_scale.h
+    // EstimateScaleFromCoupling); used: it is the start (no search).
+    json coupling = json::object();
+    for (int c = 0; c < kNx; ++c) {
+      if (!r.fit.speed_scale_fitted[c]) continue;
+      const CouplingScale& k = r.speed_scale_search.coupling[c];
+      json e = {{"used", r.speed_scale_search.from_coupling[c]}, {"windows", k.equations}};
+      e["scale"] = k.ok ? Num(k.scale) : json(nullptr);
+      e["relative_std"] = k.ok ? Num(k.relative_std) : json(nullptr);
+      if (!k.ok) e["why"] = k.why;
+      coupling[StateName(c)] = e;
+    }
+    out["init_search"]["coupling"] = coupling;
   }
   return out;
 }

@@ -47,10 +47,11 @@ Log MakeLog(const Parameters& p, uint64_t seed, double duration, double factor_m
   return log;
 }
 
-// The wrapped cost at q = exp(theta) equals ShootingSegmentCost on the log
-// with its rotor speeds times q and their noise levels times q (the same
-// residuals and state / parameter Jacobians); the theta Jacobian matches a
-// central difference.
+// The wrapped cost at q = exp(theta) and states x~ equals ShootingSegmentCost
+// on the log with its rotor speeds times q and their noise levels times q at
+// the states x = q x~ (the same residuals and parameter Jacobians, the state
+// Jacobians times q); the theta Jacobian (through the measurement and the
+// states) matches a central difference.
 TEST(SpeedScaleSegmentCost, MatchesTheRescaledLogAndFiniteDifferences) {
   const Parameters truth = Example();
   const Log log = MakeLog(truth, 5, 2.0, 0.5, 2.0);
@@ -94,16 +95,29 @@ TEST(SpeedScaleSegmentCost, MatchesTheRescaledLogAndFiniteDifferences) {
     s0(kOmegaT) *= 0.5 / 2.0;
     StateVector s1 = log.x[70];
     std::array<double, 2> ts = theta_s;
+    // The wrapped cost holds the states as x~ = x / q in the scaled components.
+    const std::array<double, kNx> qs = {1, 1, 1, 1, std::exp(theta_s[0]), std::exp(theta_s[1])};
+    StateVector t0 = s0, t1 = s1;
+    for (int i = 0; i < kNx; ++i) {
+      t0(i) /= qs[i];
+      t1(i) /= qs[i];
+    }
     const int n = cost.num_residuals();
     ASSERT_EQ(n, ref.num_residuals());
     std::vector<double> r(n), rr(n);
     std::vector<double> Js0(n * kNx), Jth(n * kNumParameters), Js1(n * kNx), Jq(n * 2);
     std::vector<double> Rs0(n * kNx), Rth(n * kNumParameters), Rs1(n * kNx);
-    const double* params[] = {s0.data(), theta.data(), s1.data(), ts.data()};
+    const double* params[] = {t0.data(), theta.data(), t1.data(), ts.data()};
     double* jac[] = {Js0.data(), Jth.data(), Js1.data(), Jq.data()};
     ASSERT_TRUE(cost.Evaluate(params, r.data(), jac));
+    const double* rparams[] = {s0.data(), theta.data(), s1.data()};
     double* rjac[] = {Rs0.data(), Rth.data(), Rs1.data()};
-    ASSERT_TRUE(ref.Evaluate(params, rr.data(), rjac));
+    ASSERT_TRUE(ref.Evaluate(rparams, rr.data(), rjac));
+    // d r / d x~_i = d r / d x_i q_i.
+    for (size_t i = 0; i < Rs0.size(); ++i) {
+      Rs0[i] *= qs[i % kNx];
+      Rs1[i] *= qs[i % kNx];
+    }
     for (int i = 0; i < n; ++i) EXPECT_NEAR(r[i], rr[i], 1e-7 * (1 + std::abs(rr[i]))) << i;
     for (size_t i = 0; i < Js0.size(); ++i) EXPECT_NEAR(Js0[i], Rs0[i], 1e-7 * (1 + std::abs(Rs0[i])));
     for (size_t i = 0; i < Jth.size(); ++i) EXPECT_NEAR(Jth[i], Rth[i], 1e-7 * (1 + std::abs(Rth[i])));
@@ -114,8 +128,8 @@ TEST(SpeedScaleSegmentCost, MatchesTheRescaledLogAndFiniteDifferences) {
       tp[q] += h;
       tm[q] -= h;
       std::vector<double> rp(n), rm(n);
-      const double* pp[] = {s0.data(), theta.data(), s1.data(), tp.data()};
-      const double* pm[] = {s0.data(), theta.data(), s1.data(), tm.data()};
+      const double* pp[] = {t0.data(), theta.data(), t1.data(), tp.data()};
+      const double* pm[] = {t0.data(), theta.data(), t1.data(), tm.data()};
       ASSERT_TRUE(cost.Evaluate(pp, rp.data(), nullptr));
       ASSERT_TRUE(cost.Evaluate(pm, rm.data(), nullptr));
       for (int i = 0; i < n; ++i) {
@@ -169,12 +183,94 @@ TEST(SearchSpeedScale, FindsTheTailRotorScale) {
   ch[kOmegaT] = true;
   InitialEstimateOptions io;
   io.num_threads = 2;
+  // coupling_trust 0: the regression search alone (no coupling start).
   const SpeedScaleSearch s = SearchSpeedScale({{"a", &a}}, truth,
-                                              ParameterSpec::Default(truth.structure), io, ch);
+                                              ParameterSpec::Default(truth.structure), io, ch, 0.0);
   EXPECT_NEAR(s.scale[kOmegaT] / 50, 1.0, 0.1) << s.scale[kOmegaT];
   EXPECT_EQ(s.scale[kOmegaM], 0.0);
   EXPECT_EQ(s.candidates, 13 + 8);
+  EXPECT_FALSE(s.from_coupling[kOmegaT]);
   EXPECT_TRUE(std::isfinite(s.criterion));
+}
+
+// The rotor equations' coupling on 2 x 6 s logs with both rotor speeds
+// logged x 0.02: each scale within 3 of its standard errors of 50, from the
+// logs alone (the constants play no part).
+TEST(EstimateScaleFromCoupling, FindsBothRotorScales) {
+  const Parameters truth = Example();
+  const Log a = MakeLog(truth, 31, 6.0, 0.02, 0.02);
+  const Log b = MakeLog(truth, 32, 6.0, 0.02, 0.02);
+  for (int c : {kOmegaM, kOmegaT}) {
+    const CouplingScale k = EstimateScaleFromCoupling({{"a", &a}, {"b", &b}}, c);
+    ASSERT_TRUE(k.ok) << StateName(c) << ": " << k.why;
+    EXPECT_GT(k.equations, 50);
+    EXPECT_LT(k.relative_std, kCouplingTrust) << StateName(c);
+    EXPECT_LE(std::abs(k.scale - 50), 3 * k.relative_std * k.scale)
+        << StateName(c) << " " << k.scale << " +- " << k.relative_std * k.scale;
+  }
+  // Without the coupling rates (a rotor-speed-only log) it says why.
+  Log bare = a;
+  bare.measured = {};
+  bare.measured[kOmegaM] = true;
+  const CouplingScale none = EstimateScaleFromCoupling({{"bare", &bare}}, kOmegaM);
+  EXPECT_FALSE(none.ok);
+  EXPECT_FALSE(none.why.empty());
+}
+
+// Issue 12 item 3 on short logs, the scales' part: both rotor speeds logged
+// x 0.02 (50x off the start 1). The search starts both scales from the
+// coupling (one regression); the fit from those scales (the constants at
+// the truth: on logs this short `init` auto's regression starts the
+// yaw/main-rotor constants ~100x low and the fit stalls, docs/identify.md)
+// converges to the noise level, the scales and the determined constants
+// within 3 standard errors of the truth.
+TEST(SearchSpeedScale, FitFromTheCouplingStartConverges) {
+  const Parameters truth = Example();
+  // Seeds 43, 44: on 41, 42 the fit in rad/s without scales already puts a5
+  // 3.2 sigma off (that noise realisation), so no test of the scales.
+  const Log a = MakeLog(truth, 43, 6.0, 0.02, 0.02);
+  const Log b = MakeLog(truth, 44, 6.0, 0.02, 0.02);
+  const std::vector<FitLog> logs = {{"a", &a}, {"b", &b}};
+  const ParameterSpec spec = ParameterSpec::Default(truth.structure);
+  std::array<bool, kNx> ch{};
+  ch[kOmegaM] = ch[kOmegaT] = true;
+  InitialEstimateOptions io;
+  io.num_threads = 2;
+  const SpeedScaleSearch s = SearchSpeedScale(logs, truth, spec, io, ch);
+  EXPECT_TRUE(s.from_coupling[kOmegaM]);
+  EXPECT_TRUE(s.from_coupling[kOmegaT]);
+  EXPECT_EQ(s.candidates, 1);
+  FitOptions o;
+  o.fit_speed_scale = ch;
+  o.speed_scale_start = s.scale;
+  o.num_threads = 2;
+  o.stagnation_cost_change = 0;  // to the solver's own convergence, not the noise-level stop
+  const FitResult fit = FitParameters(logs, truth, spec, o);
+  ASSERT_TRUE(fit.ok()) << fit.message;
+  EXPECT_LT(fit.solver.iterations, 100) << fit.solver.message;
+  EXPECT_LT(fit.residual_variance, 1.5);
+  for (int c : {kOmegaM, kOmegaT}) {
+    ASSERT_TRUE(fit.speed_scale_fitted[c]);
+    if (!fit.speed_scale_determined[c]) {
+      // A scale the logs do not pin is flagged so, with a warning naming it.
+      bool warned = false;
+      for (const std::string& w : fit.warnings) {
+        warned = warned || w.find(StateName(c)) != std::string::npos;
+      }
+      EXPECT_TRUE(warned) << StateName(c);
+      continue;
+    }
+    const double se = fit.speed_scale_std_error[c];
+    EXPECT_GT(se, 0);
+    EXPECT_LE(std::abs(fit.speed_scale[c] - 50), 3 * se)
+        << StateName(c) << " " << fit.speed_scale[c] << " +- " << se;
+  }
+  for (size_t q = 0; q < fit.free.size(); ++q) {
+    const int i = fit.free[q];
+    if (!fit.IsIdentifiable(i) || !std::isfinite(fit.std_error[q])) continue;
+    EXPECT_LE(std::abs(fit.estimate[i] - truth[i]), 3 * fit.std_error[q] + 1e-12)
+        << ParameterTable()[i].name;
+  }
 }
 
 TEST(ParseSpeedScaleChannels, NamesTheFieldAndTheValue) {

@@ -11,7 +11,13 @@
 // rotor's kinetic energy a7/2 (omega_m + cos(alpha_v) dalpha_h)^2 adds the
 // rotor speed to the yaw rate, and a6 couples the tail rotor with the pitch
 // rate, both in rad/s. Those coupling terms are the only thing that pins the
-// scale: the thrust and drag constants absorb it elsewhere (kfv / S^2, ...).
+// scale: the thrust and drag constants absorb it elsewhere. Exactly: with
+// omega = S w, the constants a7 / S, kfv / S^2, ktv / S^2, ktm / S^2,
+// Bmr / S and kum reproduce every term of the model in w but one, the main
+// rotor's reaction to the yaw, a7 d/dt(cos(alpha_v) dalpha_h) in the rotor
+// equation (the yaw row's a7 cos^2 share is lumped into a4); for the tail,
+// a6 / S, kfh / S^2, ktt / S^2, kth / S^2, Btr / S and kut leave only
+// a6 ddalpha_v in the tail rotor's equation.
 // A weakly pinned scale is flagged by the identifiability analysis (not
 // determined: no standard error) like any other unknown.
 //
@@ -40,14 +46,18 @@
 //  * Residual statistics and per-sample residuals of a scaled channel are
 //    reported in rad/s at the fitted scale (S y - x_hat).
 //
-// Start by `--init auto` (SearchSpeedScale): a 1-D search over log-spaced
-// candidate scales with the equation-error regression (initial_estimate.h)
-// inside; the criterion is the regression's acceleration error relative to
-// the RMS of each measured acceleration (dimensionless, so it compares
-// scales). See docs/identify.md for what it achieves.
+// Start by `--init auto` (SearchSpeedScale): first the rotor equations'
+// coupling term, a linear regression of the logs alone that gives 1/S
+// (EstimateScaleFromCoupling, rotor_coupling.cc); a channel it does not pin
+// by a 1-D search over log-spaced candidate scales with the equation-error
+// regression (initial_estimate.h) inside; the criterion is the regression's
+// acceleration error relative to the RMS of each measured acceleration
+// (dimensionless, so it compares scales). See docs/identify.md for what it
+// achieves.
 #pragma once
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -76,6 +86,14 @@ Log ScaleSpeedColumns(const Log& log, const std::array<double, kNx>& scale);
 // with one more parameter block, theta (scale_channels.size(): q_c =
 // exp(theta_c) for each listed channel, in that order); `data` gives the
 // measurements y' (data.log), the noise levels and the loss.
+// The segment-state blocks (s_j, and s_{j+1} with continuity) hold x~, the
+// state with each scaled rotor speed divided by q (units of the log at the
+// start scale): inner sees x = q x~. Why: along the direction the constants
+// absorb a scale change (a7 / S, kfv / S^2, ...; see the top of this file),
+// the rotor-speed states in rad/s move with S, a curve in (theta, x) that
+// the fit crept along (250 iterations from 20 % off); in (theta, log p, x~)
+// that direction is a straight line. SpeedScaleBlock::ToModelUnits converts
+// the fitted x~ back to rad/s.
 class SpeedScaleSegmentCost final : public ceres::CostFunction {
  public:
   SpeedScaleSegmentCost(std::unique_ptr<ceres::CostFunction> inner, const SegmentData& data,
@@ -87,6 +105,7 @@ class SpeedScaleSegmentCost final : public ceres::CostFunction {
   std::unique_ptr<ceres::CostFunction> inner_;
   SegmentData data_;
   std::vector<int> scale_index_;  // per channel slot c < num_channels: index in theta, or -1
+  std::vector<int> scale_channels_;  // state index of theta's entries
   int num_inner_blocks_ = 2;
 };
 
@@ -112,15 +131,40 @@ std::vector<std::string> SpeedScaleHeader(const FitResult& fit);
 // CovarianceInfo::message of a fit with speed scales.
 std::string SpeedScaleCovarianceNote();
 
+// The scale of one rotor-speed channel (omega_m or omega_t) from the logs
+// alone: the rotor equation's coupling term integrated over windows of
+// window_seconds, a linear least-squares fit (rotor_coupling.cc explains).
+// Needs the rotor speed, its input and the coupling rate (the yaw rate and
+// pitch for omega_m, the pitch rate for omega_t; a rate not in the log is
+// the central difference of its angle). ok false, with why, when the logs
+// do not give it; relative_std is the regression's standard error of 1/S
+// relative to it (first order: of S).
+struct CouplingScale {
+  bool ok = false;
+  double scale = 0;
+  double relative_std = std::numeric_limits<double>::infinity();
+  double residual_rms = 0;  // of the windows' speed change [logged units]
+  int equations = 0;        // windows
+  std::string why;
+};
+CouplingScale EstimateScaleFromCoupling(const std::vector<FitLog>& logs, int channel,
+                                        double window_seconds = 0.2);
+
 // `init` auto with unknown speed scales: the scale start of each channel in
-// `channels` from a search with the equation-error regression inside: one
-// factor for all listed channels over 10^(k/2), k = -6..6, then each channel
+// `channels`: its coupling estimate (EstimateScaleFromCoupling) where that
+// has a relative standard error <= kCouplingTrust, else from a search with
+// the equation-error regression inside: one factor for all such channels over 10^(k/2), k = -6..6, then each channel
 // alone by a golden-section search of log10(scale) within half a decade of
 // the best (8 regressions a channel); `estimate` is the regression at the
 // chosen scales. criterion = sum over the four rows of (acceleration error
 // RMS / measured acceleration RMS)^2, dimensionless.
+// A channel's coupling estimate is its start (no search) when its relative
+// standard error is at most this (SearchSpeedScale's coupling_trust; 0: always search).
+constexpr double kCouplingTrust = 0.2;
 struct SpeedScaleSearch {
   std::array<double, kNx> scale{};  // chosen start (0 for channels not searched)
+  std::array<CouplingScale, kNx> coupling{};  // EstimateScaleFromCoupling per listed channel
+  std::array<bool, kNx> from_coupling{};      // the start is the coupling estimate
   double criterion = 0;
   int candidates = 0;               // regressions run
   InitialEstimate estimate;         // at `scale`
@@ -128,6 +172,7 @@ struct SpeedScaleSearch {
 };
 SpeedScaleSearch SearchSpeedScale(const std::vector<FitLog>& logs, const Parameters& base,
                                   const ParameterSpec& spec, const InitialEstimateOptions& options,
-                                  const std::array<bool, kNx>& channels);
+                                  const std::array<bool, kNx>& channels,
+                                  double coupling_trust = kCouplingTrust);
 
 }  // namespace trms

@@ -35,7 +35,9 @@
 //                          std (null when not determined), determined, start,
 //                          unit}: rad/s = value x the logged rotor speed;
 //                          speed_scale.init_search {candidates, criterion,
-//                          seconds} with `init` auto
+//                          seconds, coupling.<channel> {used, windows, scale,
+//                          relative_std (null, with why, when the logs do
+//                          not give it)}} with `init` auto
 //   solver                 {iterations, termination, message, seconds,
 //                           initial_cost, final_cost, rounds, linear_solver,
 //                           residuals, parameters}
