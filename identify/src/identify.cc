@@ -85,6 +85,42 @@ std::array<double, kNx> ScaleStart(const FitResult& fit, const FitOptions& o) {
   return s;
 }
 
+// The analysis at the optimum (fit.h "Uncertainty") works in units of the
+// fit's start. A start far from the estimate -- --init auto's computed start
+// of a weakly pinned group can be x10-100 off -- mis-scales it: the relative
+// errors and the near-null directions are those of the start, and constants
+// the logs determine are flagged. True when some free constant ended outside
+// [1/2, 2] x its (nonzero) start.
+bool FarFromStart(const FitResult& fit) {
+  for (int i : fit.free) {
+    const double s = std::abs(fit.start[i]), e = std::abs(fit.estimate[i]);
+    if (s > 0 && !(e >= 0.5 * s && e <= 2 * s)) return true;
+  }
+  return false;
+}
+
+// Repeats a converged fit from its own estimate (and fitted speed scales),
+// so that the analysis and the covariance are in the estimate's units. The
+// repeat starts at the optimum and takes a few iterations; the result counts
+// both fits' iterations and time, the first one's initial cost and
+// termination. Keeps the first fit if the repeat does not converge.
+FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& first,
+                          const ParameterSpec& spec, const FitOptions& options) {
+  FitOptions o = options;
+  o.speed_scale_start = ScaleStart(first, options);
+  FitResult again = FitParameters(logs, first.estimate, spec, o);
+  if (!again.ok()) return first;
+  again.start = first.start;
+  again.solver.recentring_iterations = again.solver.iterations;
+  again.solver.iterations += first.solver.iterations;
+  again.solver.seconds += first.solver.seconds;
+  again.solver.initial_cost = first.solver.initial_cost;
+  // Why the fit stopped is the first fit's (the repeat stops where it starts).
+  again.solver.termination = first.solver.termination;
+  again.solver.message = first.solver.message;
+  return again;
+}
+
 }  // namespace
 
 IdentifyResult Identify(const std::vector<IdentifyLog>& train,
@@ -134,6 +170,9 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   Parameters round_start = anchor;
   for (int round = 0;; ++round) {
     out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options);
+    if (out.fit.ok() && FarFromStart(out.fit)) {
+      out.fit = RefitAtEstimate(fit_logs, out.fit, round_spec, fit_options);
+    }
     fit_options.speed_scale_start = ScaleStart(out.fit, fit_options);  // the next round's
     FitRound fr;
     fr.iterations = out.fit.solver.iterations;

@@ -436,6 +436,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                  {"analysis_seconds", Num(fit.solver.analysis_seconds)},
                  {"covariance_seconds", Num(fit.solver.covariance_seconds)},
                  {"initial_cost", Num(fit.solver.initial_cost)},
+                 {"recentring_iterations", fit.solver.recentring_iterations},
                  {"final_cost", Num(fit.solver.final_cost)},
                  {"rounds", rounds},
                  {"linear_solver", fit.solver.linear_solver},
@@ -512,6 +513,10 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
       << " iterations (" << Fmt("%.2f", fit.solver.seconds) << " s), cost "
       << Fmt("%.6g", fit.solver.initial_cost) << " -> " << Fmt("%.6g", fit.solver.final_cost);
   if (r.rounds.size() > 1) out << ", " << r.rounds.size() << " rounds (--auto-fix)";
+  if (fit.solver.recentring_iterations > 0) {
+    out << "; " << fit.solver.recentring_iterations
+        << " of the iterations repeat the fit from its estimate (far from the start) for the analysis";
+  }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   out << "\n";
   if (!r.ok) out << "FAILED: " << r.message << "\n";

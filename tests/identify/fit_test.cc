@@ -396,6 +396,50 @@ TEST(Fit, FlaggedParametersGetNoStandardError) {
   }
 }
 
+// The analysis works in units of the fit's start (fit.h "Uncertainty"). A
+// fit that ends far from its start -- here the pitch friction 3x off, as
+// --init auto's start of a weakly pinned group can be -- is repeated from its
+// estimate (identify.cc), so its relative errors are those of a fit started
+// at the truth, not 3x too small.
+TEST(Identify, AFarStartIsRepeatedFromTheEstimateForTheAnalysis) {
+  const Parameters truth = Truth();
+  const double seconds = trms::testing::LogSeconds(8.0, 4.0);
+  std::vector<IdentifyLog> train = {
+      {"ms", MakeLog(truth, ExcitationType::kMultisine, 1, seconds, 0.001)},
+      {"prbs", MakeLog(truth, ExcitationType::kPrbs, 2, seconds, 0.001)}};
+  IdentifyOptions o;
+  o.fit.num_threads = 2;
+  o.validate_training = false;
+  const IdentifyResult near = Identify(train, {}, truth, ParameterSpec::Default(), o);
+  Parameters far_start = truth;
+  far_start[kBv] *= 3;
+  const IdentifyResult far = Identify(train, {}, far_start, ParameterSpec::Default(), o);
+  ASSERT_TRUE(near.ok) << near.message;
+  ASSERT_TRUE(far.ok) << far.message;
+  EXPECT_EQ(near.fit.solver.recentring_iterations, 0);
+  EXPECT_GT(far.fit.solver.recentring_iterations, 0);
+  EXPECT_LT(far.fit.solver.recentring_iterations, far.fit.solver.iterations);
+  EXPECT_EQ(far.fit.start[kBv], far_start[kBv]);  // the start reported is the user's
+  EXPECT_EQ(far.fit.unidentifiable, near.fit.unidentifiable);
+  ASSERT_EQ(far.fit.free, near.fit.free);
+  for (size_t q = 0; q < far.fit.free.size(); ++q) {
+    const int i = far.fit.free[q];
+    if (!near.fit.IsIdentifiable(i)) continue;
+    // The same optimum and the same standard errors [unit] ...
+    EXPECT_NEAR(far.fit.estimate[i], near.fit.estimate[i], 0.1 * near.fit.std_error[q])
+        << ParameterTable()[i].name;
+    EXPECT_NEAR(far.fit.std_error[q], near.fit.std_error[q], 0.05 * near.fit.std_error[q])
+        << ParameterTable()[i].name;
+    // ... and relative errors in units of the estimate, not of the far start.
+    const double rel = far.fit.std_error[q] / std::abs(far.fit.estimate[i]);
+    EXPECT_NEAR(far.fit.relative_std_error[q], rel, 0.02 * rel) << ParameterTable()[i].name;
+  }
+  const int q = FreePos(far.fit, kBv);
+  ASSERT_GE(q, 0);
+  EXPECT_NEAR(far.fit.relative_std_error[q], near.fit.relative_std_error[q],
+              0.05 * near.fit.relative_std_error[q]);
+}
+
 // ---------------------------------------------------------------------------
 // Covariance against the spread of estimates over noise realisations.
 

@@ -255,6 +255,9 @@ struct SolverInfo {
   double covariance_seconds = 0;  // ceres::Covariance [s]
   double initial_cost = 0;
   double final_cost = 0;
+  // Of `iterations`, those of the repeat from the estimate (identify.h:
+  // a fit that ended far from its start is repeated there); 0 if none.
+  int recentring_iterations = 0;
   int num_residuals = 0;
   int num_parameter_blocks = 0;
   int num_parameters = 0;   // free scalars (tangent space)
