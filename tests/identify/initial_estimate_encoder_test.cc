@@ -1,7 +1,7 @@
 // `--init auto` on closed-loop ENCODER logs (issue 12): volts-in logs of the
 // open-loop-unstable rig in closed loop (closed_loop_log.h) with 1 mrad angle
-// noise, the angles quantised to 2048 counts a turn and a random encoder zero
-// per log; the parameter file x / 100 off the truth in every free constant.
+// noise, the angles quantised to 2048 counts a turn and an encoder zero per
+// log (fixed numbers); the parameter file x / 100 off the truth in every free constant.
 //
 // What is asserted is what the regression achieves on such logs (measured,
 // README "Fitting your rig's logs"): a valid start with every free constant
