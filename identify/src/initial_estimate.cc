@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 
 #include <ceres/ceres.h>
@@ -27,8 +26,6 @@ bool InitialEstimateOptions::IsValid(std::string* why) const {
     return fail("`smoothing_sigma` must be > 0 s");
   if (max_iterations < 1) return fail("`max_iterations` must be >= 1");
   if (num_threads < 1) return fail("`num_threads` must be >= 1");
-  if (!(max_factor == 0 || (max_factor > 1 && std::isfinite(max_factor))))
-    return fail("`max_factor` must be 0 (no limit) or a finite factor > 1");
   return true;
 }
 
@@ -154,8 +151,6 @@ std::vector<Sample> LogSamples(const Log& log, const std::string& name, double s
 }
 
 constexpr size_t kChunk = 64;
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 
 
 struct PassResult {
@@ -172,7 +167,7 @@ PassResult SolvePass(const std::vector<Sample>& samples, const Parameters& base,
                      const ParameterSpec& spec, const std::array<double, kNumParameters>& scale,
                      const std::array<bool, kNumParameters>& log_scale,
                      const std::array<double, kNumParameters>& theta0,
-                     const std::array<double, 4>& weight, bool torque_form, double max_factor,
+                     const std::array<double, 4>& weight, bool torque_form,
                      const InitialEstimateOptions& o) {
   PassResult out;
   out.theta = theta0;
@@ -187,14 +182,6 @@ PassResult SolvePass(const std::vector<Sample>& samples, const Parameters& base,
     problem.AddResidualBlock(cost, nullptr, out.theta.data());
   }
   std::vector<int> held;
-  // A box of a factor max_factor about theta0 (0: none): see the
-  // acceleration pass in EstimateInitialParameters.
-  const double reach_log = max_factor > 1 ? std::log(max_factor) : kInf;
-  const double reach_lin = max_factor > 1 ? max_factor : kInf;
-  auto set_bounds = [&](int i, double lo, double hi) {
-    if (std::isfinite(lo)) problem.SetParameterLowerBound(out.theta.data(), i, lo);
-    if (std::isfinite(hi)) problem.SetParameterUpperBound(out.theta.data(), i, hi);
-  };
   for (int i = 0; i < kNumParameters; ++i) {
     if (!spec.free[i]) {
       held.push_back(i);
@@ -205,13 +192,14 @@ PassResult SolvePass(const std::vector<Sample>& samples, const Parameters& base,
     const double hi = std::min(spec.upper[i], info.upper);
     if (log_scale[i]) {
       // A floor of 1e-12 x scale keeps exp from underflowing.
-      set_bounds(i, std::max(std::log(std::max(lo / scale[i], 1e-12)), theta0[i] - reach_log),
-                 std::min(std::isfinite(hi) ? std::log(hi / scale[i]) : kInf, theta0[i] + reach_log));
+      problem.SetParameterLowerBound(out.theta.data(), i,
+                                     std::log(std::max(lo / scale[i], 1e-12)));
+      if (std::isfinite(hi)) problem.SetParameterUpperBound(out.theta.data(), i, std::log(hi / scale[i]));
       continue;
     }
     const double lo_eff = (spec.lower_open[i] || info.lower_open) ? lo + 1e-6 * scale[i] : lo;
-    set_bounds(i, std::max(lo_eff / scale[i], theta0[i] - reach_lin),
-               std::min(hi / scale[i], theta0[i] + reach_lin));
+    if (std::isfinite(lo_eff)) problem.SetParameterLowerBound(out.theta.data(), i, lo_eff / scale[i]);
+    if (std::isfinite(hi)) problem.SetParameterUpperBound(out.theta.data(), i, hi / scale[i]);
   }
   if (!held.empty()) {
     problem.SetManifold(out.theta.data(), new ceres::SubsetManifold(kNumParameters, held));
@@ -281,7 +269,7 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
     theta[i] = base[i] / scale[i];
   }
   const PassResult p1 = SolvePass(samples, base, spec, scale, log_scale, theta, {1, 1, 1, 1},
-                                  true, 0.0, options);
+                                  true, options);
   out.iterations += p1.iterations;
   if (!p1.ok) throw InputError("`init` auto: the equation-error regression failed: " + p1.message);
   Parameters mid = base;
@@ -290,13 +278,8 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
     const ParameterInfo& info = ParameterTable()[i];
     const double v = scale[i] * p1.theta[i];
     // On an open bound (an inertia or thrust coefficient at ~0): the logs do
-    // not say; the file's value is kept. So for a positive constant that the
-    // torque pass collapsed to ~0 (below 1e-5 x the file's value): a friction
-    // or drag coefficient of a row whose constants are homogeneous (the yaw
-    // row without a known torque) shrinks there with noisy derivatives.
-    const bool positive = info.lower == 0 && base[i] > 0;
-    const bool on_open_bound = (spec.lower_open[i] || info.lower_open || positive) &&
-                               v <= 1e-5 * scale[i];
+    // not say; the file's value is kept.
+    const bool on_open_bound = (spec.lower_open[i] || info.lower_open) && v <= 1e-5 * scale[i];
     if (on_open_bound || !std::isfinite(v)) {
       out.kept.push_back(i);
     } else {
@@ -319,8 +302,7 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
     log_scale[i] = info.lower == 0 && mid[i] > 0;
     theta[i] = log_scale[i] ? 0.0 : mid[i] / scale[i];
   }
-  const PassResult p2 = SolvePass(samples, mid, spec, scale, log_scale, theta, weight, false,
-                                  options.max_factor, options);
+  const PassResult p2 = SolvePass(samples, mid, spec, scale, log_scale, theta, weight, false, options);
   out.iterations += p2.iterations;
   if (!p2.ok) throw InputError("`init` auto: the equation-error regression failed: " + p2.message);
   out.start_equation_rms = p2.rms_start;

@@ -50,16 +50,8 @@
 // near one angle) come out far off and the fit from there fails.
 //
 // A free constant whose first-pass estimate ends on an open bound (an
-// inertia or thrust coefficient at ~0), or any positive constant that the
-// first pass collapses below 1e-5 x the file's value, restarts the second
-// pass from the file's value; `kept` lists them.
-//
-// Weak directions. On noisy closed-loop logs the acceleration pass's weak
-// directions ran away (measured on 25 s encoder logs, 1 mrad: a5 to 1e198 x,
-// Fh to 1e-190 x the truth, a start no fit recovers from). It is boxed to a
-// factor max_factor (1e4) about the first pass's value: the noise-free
-// closed-loop case moves more than 100 x there (the yaw/main-rotor scale the
-// torque pass shrinks: with a box of 100 its test fails), so 1e4.
+// inertia or thrust coefficient at ~0) restarts the second pass from the
+// file's value; `kept` lists them.
 #pragma once
 
 #include <array>
@@ -74,10 +66,6 @@ namespace trms {
 struct InitialEstimateOptions {
   double smoothing_sigma = 0.04;  // Gaussian smoothing [s]; at least 1.5 sample times
   int max_iterations = 100;            // per pass
-  // The acceleration pass moves a constant at most this factor from the
-  // torque pass's value (a signed one at most max_factor x its magnitude);
-  // 0: no limit. See "Weak directions" above.
-  double max_factor = 1e4;
   int num_threads = 1;
   bool IsValid(std::string* why) const;
 };
