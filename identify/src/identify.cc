@@ -170,7 +170,11 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   Parameters round_start = anchor;
   for (int round = 0;; ++round) {
     out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options);
-    if (out.fit.ok() && FarFromStart(out.fit)) {
+    // Only from --init auto's computed start, where a far start comes from: a
+    // start the user gave stays the analysis's unit (with --auto-fix on short
+    // angles-only logs from Table I the repeat changed which constants the
+    // rounds fixed, and the last round no longer converged).
+    if (options.init == InitKind::kAuto && out.fit.ok() && FarFromStart(out.fit)) {
       out.fit = RefitAtEstimate(fit_logs, out.fit, round_spec, fit_options);
     }
     fit_options.speed_scale_start = ScaleStart(out.fit, fit_options);  // the next round's

@@ -396,12 +396,11 @@ TEST(Fit, FlaggedParametersGetNoStandardError) {
   }
 }
 
-// The analysis works in units of the fit's start (fit.h "Uncertainty"). A
-// fit that ends far from its start -- here the pitch friction 3x off, as
-// --init auto's start of a weakly pinned group can be -- is repeated from its
-// estimate (identify.cc), so its relative errors are those of a fit started
-// at the truth, not 3x too small.
-TEST(Identify, AFarStartIsRepeatedFromTheEstimateForTheAnalysis) {
+// The analysis works in units of the fit's start (fit.h "Uncertainty").
+// --init auto's computed start can be far from the estimate; such a fit is
+// repeated from its estimate (identify.cc), so that its relative errors are
+// in units of the estimate. A start the user gave (--init params) is kept.
+TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   const Parameters truth = Truth();
   const double seconds = trms::testing::LogSeconds(8.0, 4.0);
   std::vector<IdentifyLog> train = {
@@ -410,34 +409,31 @@ TEST(Identify, AFarStartIsRepeatedFromTheEstimateForTheAnalysis) {
   IdentifyOptions o;
   o.fit.num_threads = 2;
   o.validate_training = false;
-  const IdentifyResult near = Identify(train, {}, truth, ParameterSpec::Default(), o);
+  o.init = InitKind::kAuto;
+  const IdentifyResult r = Identify(train, {}, truth, ParameterSpec::Default(), o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_GT(r.fit.solver.recentring_iterations, 0);
+  EXPECT_LT(r.fit.solver.recentring_iterations, r.fit.solver.iterations);
+  for (size_t q = 0; q < r.fit.free.size(); ++q) {
+    const int i = r.fit.free[q];
+    // The well-determined positive (log-scaled) constants: the repeat barely
+    // moves them, so its start is their estimate. (A weak one, such as kg on
+    // these short logs, still moves in the repeat and is measured in units of
+    // where the repeat started.)
+    if (!r.fit.IsIdentifiable(i) || !r.fit.log_scale[i]) continue;
+    if (!(r.fit.relative_std_error[q] <= 0.1)) continue;
+    const double rel = r.fit.std_error[q] / std::abs(r.fit.estimate[i]);
+    // The analysis's own relative error (reduced information) against the
+    // covariance's std error over the estimate: equal up to the two methods
+    // (a few %); in units of a start 2x or more off they would differ by 2x.
+    EXPECT_NEAR(r.fit.relative_std_error[q], rel, 0.1 * rel) << ParameterTable()[i].name;
+  }
   Parameters far_start = truth;
   far_start[kBv] *= 3;
-  const IdentifyResult far = Identify(train, {}, far_start, ParameterSpec::Default(), o);
-  ASSERT_TRUE(near.ok) << near.message;
-  ASSERT_TRUE(far.ok) << far.message;
-  EXPECT_EQ(near.fit.solver.recentring_iterations, 0);
-  EXPECT_GT(far.fit.solver.recentring_iterations, 0);
-  EXPECT_LT(far.fit.solver.recentring_iterations, far.fit.solver.iterations);
-  EXPECT_EQ(far.fit.start[kBv], far_start[kBv]);  // the start reported is the user's
-  EXPECT_EQ(far.fit.unidentifiable, near.fit.unidentifiable);
-  ASSERT_EQ(far.fit.free, near.fit.free);
-  for (size_t q = 0; q < far.fit.free.size(); ++q) {
-    const int i = far.fit.free[q];
-    if (!near.fit.IsIdentifiable(i)) continue;
-    // The same optimum and the same standard errors [unit] ...
-    EXPECT_NEAR(far.fit.estimate[i], near.fit.estimate[i], 0.1 * near.fit.std_error[q])
-        << ParameterTable()[i].name;
-    EXPECT_NEAR(far.fit.std_error[q], near.fit.std_error[q], 0.05 * near.fit.std_error[q])
-        << ParameterTable()[i].name;
-    // ... and relative errors in units of the estimate, not of the far start.
-    const double rel = far.fit.std_error[q] / std::abs(far.fit.estimate[i]);
-    EXPECT_NEAR(far.fit.relative_std_error[q], rel, 0.02 * rel) << ParameterTable()[i].name;
-  }
-  const int q = FreePos(far.fit, kBv);
-  ASSERT_GE(q, 0);
-  EXPECT_NEAR(far.fit.relative_std_error[q], near.fit.relative_std_error[q],
-              0.05 * near.fit.relative_std_error[q]);
+  o.init = InitKind::kParams;
+  const IdentifyResult user = Identify(train, {}, far_start, ParameterSpec::Default(), o);
+  ASSERT_TRUE(user.ok) << user.message;
+  EXPECT_EQ(user.fit.solver.recentring_iterations, 0);
 }
 
 // ---------------------------------------------------------------------------

@@ -59,9 +59,9 @@
 //  * Identifiability and covariance are computed in the linear relative
 //    coordinates u_i = p_i / scale_i of every parameter (scale_i = the start
 //    value, or |nominal|), whatever coordinates the fit moved in: a unit of
-//    u is 100 % of the start value (trms::Identify repeats a fit that ends
-//    far from its start from its estimate, so that there the unit is the
-//    estimate: identify.cc RefitAtEstimate). (In the log coordinates a parameter that
+//    u is 100 % of the start value (under --init auto, trms::Identify
+//    repeats a fit that ends far from its start from its estimate, so that
+//    there the unit is the estimate: identify.cc RefitAtEstimate). (In the log coordinates a parameter that
 //    tends to 0 loses its sensitivity dr/dtheta = p dr/dp and hides the
 //    uncertainty it induces in the others; dr/du = scale dr/dp keeps it.)
 //  * Identifiability: F = the reduced (states eliminated by their Schur
