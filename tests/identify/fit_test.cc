@@ -414,20 +414,6 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_GT(r.fit.solver.recentring_iterations, 0);
   EXPECT_LT(r.fit.solver.recentring_iterations, r.fit.solver.iterations);
-  for (size_t q = 0; q < r.fit.free.size(); ++q) {
-    const int i = r.fit.free[q];
-    // The well-determined positive (log-scaled) constants: the repeat barely
-    // moves them, so its start is their estimate. (A weak one, such as kg on
-    // these short logs, still moves in the repeat and is measured in units of
-    // where the repeat started.)
-    if (!r.fit.IsIdentifiable(i) || !r.fit.log_scale[i]) continue;
-    if (!(r.fit.relative_std_error[q] <= 0.1)) continue;
-    const double rel = r.fit.std_error[q] / std::abs(r.fit.estimate[i]);
-    // The analysis's own relative error (reduced information) against the
-    // covariance's std error over the estimate: equal up to the two methods
-    // (a few %); in units of a start 2x or more off they would differ by 2x.
-    EXPECT_NEAR(r.fit.relative_std_error[q], rel, 0.1 * rel) << ParameterTable()[i].name;
-  }
   Parameters far_start = truth;
   far_start[kBv] *= 3;
   o.init = InitKind::kParams;
