@@ -354,6 +354,119 @@ bool SolveLyapunovElimination(Ws& ws) {
   return true;
 }
 
+// Fixed n >= 4 whose Ac has the unit rows e_2', e_3' on top: a second-order
+// system whose first two states (positions) have states 2 and 3 as their
+// derivatives, as the TRMS's linearisation at every sample (B has no input in
+// those rows, so Ac = A - B K keeps them). With X = [X11 X12; X12' X22] (the 2
+// positions, then m = n - 2 states) and Ac = [0 S; G H], S = [I 0], the
+// equation's (1,2) block reads X11 S + P = -W12, P = G'X22 + X12 H, so
+//   X11 = -(W12 + P)(:, 0:2)
+// follows from X12 and X22. These 2m + m(m+1)/2 unknowns solve the remaining
+// 2(m - 2) entries of the (1,2) block, the symmetry of X11 (1 equation), the
+// (1,1) block G'X12' + X12 G = -W11 (3) and the (2,2) block
+// S'X12 + X12'S + H'X22 + X22 H = -W22 (m(m+1)/2): for n = 6, 18 unknowns
+// instead of the 21 of SolveLyapunovElimination, (18/21)^3 = 0.63 of its
+// elimination's flops. X11 is determined by the rest, so this system is
+// singular exactly when the full operator is. Coordinates as there: sqrt(2)
+// times the off-diagonal entries of X, and each equation of an off-diagonal
+// entry of the full equation times sqrt(2).
+template <class Ws>
+bool HasPositionRows(const Ws& ws) {
+  for (int j = 0; j < Ws::kN; ++j) {
+    if (ws.Ac(0, j) != (j == 2 ? 1.0 : 0.0) || ws.Ac(1, j) != (j == 3 ? 1.0 : 0.0)) return false;
+  }
+  return true;
+}
+
+template <class Ws>
+bool SolveLyapunovSecondOrder(Ws& ws) {
+  constexpr int n = Ws::kN;
+  static_assert(Ws::kS != kDyn && n >= 4, "the second-order solve is for fixed n >= 4");
+  constexpr int m = n - 2;
+  constexpr int K = 2 * m + m * (m + 1) / 2;
+  constexpr double kRoot2 = 1.4142135623730951;
+  constexpr double kHalfRoot2 = 0.7071067811865476;
+  double* a = ws.L.data();  // K x K, column-major, in L's storage
+  double* b = ws.rhs.data();
+  std::fill(a, a + K * K, 0.0);
+  auto y_index = [](int i, int c) { return 2 * c + i; };  // X12(i, c)
+  auto z_index = [](int r, int c) {                       // X22(r, c), lower triangle
+    if (r < c) std::swap(r, c);
+    return 2 * m + c * m - c * (c - 1) / 2 + (r - c);
+  };
+  auto G = [&ws](int l, int i) { return ws.Ac(2 + l, i); };
+  auto H = [&ws](int l, int c) { return ws.Ac(2 + l, 2 + c); };
+  int row = 0;
+  double scale = 1;  // of the current equation
+  auto add_y = [&](int i, int c, double coef) { a[y_index(i, c) * K + row] += scale * kHalfRoot2 * coef; };
+  auto add_z = [&](int r, int c, double coef) {
+    a[z_index(r, c) * K + row] += scale * (r == c ? coef : kHalfRoot2 * coef);
+  };
+  auto add_p = [&](int i, int c, double sign) {  // P(i, c) = sum_l G(l,i) X22(l,c) + X12(i,l) H(l,c)
+    for (int l = 0; l < m; ++l) {
+      add_z(l, c, sign * G(l, i));
+      add_y(i, l, sign * H(l, c));
+    }
+  };
+  // The (1,2) block's entries right of X11 S.
+  scale = kRoot2;
+  for (int c = 2; c < m; ++c) {
+    for (int i = 0; i < 2; ++i, ++row) {
+      add_p(i, c, 1);
+      b[row] = -scale * ws.W(i, 2 + c);
+    }
+  }
+  // X11 symmetric: P(1,0) - P(0,1) = W12(0,1) - W12(1,0).
+  scale = 1;
+  add_p(1, 0, 1);
+  add_p(0, 1, -1);
+  b[row++] = ws.W(0, 3) - ws.W(1, 2);
+  // The (1,1) block: Q + Q' = -W11, Q = X12 G.
+  for (int j = 0; j < 2; ++j) {
+    for (int i = j; i < 2; ++i, ++row) {
+      scale = i == j ? 1.0 : kRoot2;
+      for (int l = 0; l < m; ++l) {
+        add_y(i, l, G(l, j));
+        add_y(j, l, G(l, i));
+      }
+      b[row] = -scale * ws.W(i, j);
+    }
+  }
+  // The (2,2) block, entry (r, c), r >= c.
+  for (int c = 0; c < m; ++c) {
+    for (int r = c; r < m; ++r, ++row) {
+      scale = r == c ? 1.0 : kRoot2;
+      if (r < 2) add_y(r, c, 1);  // (S'X12)(r, c)
+      if (c < 2) add_y(c, r, 1);  // (X12'S)(r, c)
+      for (int l = 0; l < m; ++l) {
+        add_z(l, c, H(l, r));
+        add_z(r, l, H(l, c));
+      }
+      b[row] = -scale * ws.W(2 + r, 2 + c);
+    }
+  }
+  if (!EliminateInPlace<K>(a, b)) return false;
+  for (int c = 0; c < m; ++c) {
+    for (int i = 0; i < 2; ++i) ws.X(i, 2 + c) = ws.X(2 + c, i) = kHalfRoot2 * b[y_index(i, c)];
+    for (int r = c; r < m; ++r) {
+      const double v = b[z_index(r, c)];
+      ws.X(2 + r, 2 + c) = ws.X(2 + c, 2 + r) = r == c ? v : kHalfRoot2 * v;
+    }
+  }
+  double M[2][2];
+  for (int i = 0; i < 2; ++i) {
+    for (int c = 0; c < 2; ++c) {
+      double p = 0;
+      for (int l = 0; l < m; ++l) p += G(l, i) * ws.X(2 + l, 2 + c) + ws.X(i, 2 + l) * H(l, c);
+      M[i][c] = -ws.W(i, 2 + c) - p;
+    }
+  }
+  ws.X(0, 0) = M[0][0];
+  ws.X(1, 1) = M[1][1];
+  ws.X(0, 1) = ws.X(1, 0) = 0.5 * (M[0][1] + M[1][0]);
+  return true;
+}
+
 // Solves T'Y + Y T = C for Y (n x n, fixed size) with T upper
 // quasi-triangular (real Schur form: 1x1 blocks and 2x2 blocks of complex
 // pairs, marked by a nonzero subdiagonal) and C symmetric; Y is symmetric.
@@ -459,10 +572,14 @@ bool SolveLyapunovBartelsStewart(Ws& ws) {
 // The Newton step's solve. Fixed n: the elimination, measured twice as fast
 // as Bartels-Stewart for n = 6 (BM_LyapunovSolve6*: Eigen's real Schur form
 // alone costs more than the 21 x 21 elimination) and more accurate on the
-// TRMS's badly scaled Ac (a smaller residual in the same benchmark).
+// TRMS's badly scaled Ac (a smaller residual in the same benchmark); its
+// 18-unknown form when Ac has the second-order structure (the TRMS's always).
 template <class Ws>
 bool SolveLyapunov(Ws& ws) {
   if constexpr (Ws::kS != kDyn) {
+    if constexpr (Ws::kN >= 4) {
+      if (HasPositionRows(ws)) return SolveLyapunovSecondOrder(ws);
+    }
     return SolveLyapunovElimination(ws);
   } else {
     // Dynamic n: Bartels-Stewart. Ac = U T U' (DGEES), then T'Y + Y T = -U'WU

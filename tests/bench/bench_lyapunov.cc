@@ -3,8 +3,10 @@
 // the same run (issue 11):
 //   BM_LyapunovSolve6Elimination    the 21 x 21 elimination of the operator on
 //                                   symmetric matrices (the step's solve before)
+//   BM_LyapunovSolve6SecondOrder    its 18 x 18 form for Ac = [0 I 0; G H] (the
+//                                   step's solve now)
 //   BM_LyapunovSolve6BartelsStewart Eigen's real Schur form of Ac and the
-//                                   quasi-triangular solve (the step's solve now)
+//                                   quasi-triangular solve
 //   BM_LyapunovSolve6SchurDtrsyl    the same Schur form, LAPACK's DTRSYL for the
 //                                   quasi-triangular solve
 //   BM_LyapunovSolve6DgeesDtrsyl    LAPACK's DGEES and DTRSYL (the dynamic-size
@@ -82,6 +84,16 @@ void BM_LyapunovSolve6Elimination(benchmark::State& state) {
   LyapunovBenchmark<&trms::care_detail::SolveLyapunovElimination<Workspace>>(state);
 }
 BENCHMARK(BM_LyapunovSolve6Elimination);
+
+// The 18-unknown form for Ac's second-order structure (the step's solve now);
+// counter second_order: 1 when the loop's Ac has that structure.
+void BM_LyapunovSolve6SecondOrder(benchmark::State& state) {
+  LyapunovBenchmark<&trms::care_detail::SolveLyapunovSecondOrder<Workspace>>(state);
+  auto ws = std::make_unique<Workspace>();
+  ws->Ac = Fig4LastSample().Ac;
+  state.counters["second_order"] = trms::care_detail::HasPositionRows(*ws) ? 1 : 0;
+}
+BENCHMARK(BM_LyapunovSolve6SecondOrder);
 
 void BM_LyapunovSolve6BartelsStewart(benchmark::State& state) {
   LyapunovBenchmark<&trms::care_detail::SolveLyapunovBartelsStewart<Workspace>>(state);
