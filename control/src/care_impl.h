@@ -251,7 +251,7 @@ Outcome SchurSolve(Ws& ws, const CareOptions& options) {
 // Lyapunov solve of SolveLyapunov. A pivot below K eps max|a| means a
 // (numerically) singular operator: Ac has eigenvalues lambda_i + lambda_j = 0,
 // so the gain is not stabilising; returns false. The controller spends about
-// a third of its time here (K = 21), so on x86-64 GCC also compiles an
+// a quarter of its time here (K = 18), so on x86-64 GCC also compiles an
 // AVX2/FMA clone that the loader picks when the processor has it (the same
 // operations; FMA rounds differently in the last bits).
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
@@ -262,8 +262,10 @@ Outcome SchurSolve(Ws& ws, const CareOptions& options) {
 template <int K>
 TRMS_KERNEL_CLONES bool EliminateInPlace(double* a_data, double* b) {
   auto a = [a_data](int i, int j) -> double& { return a_data[j * K + i]; };
-  double amax = 0;
-  for (int i = 0; i < K * K; ++i) amax = std::max(amax, std::abs(a_data[i]));
+  // Eigen's packet max: GCC leaves a plain std::max loop scalar (a max
+  // reduction is not reassociated without -ffast-math), a chain of K^2
+  // dependent maxes that perf put at ~20 % of the K = 18 elimination.
+  const double amax = Eigen::Map<const Eigen::Array<double, K * K, 1>>(a_data).abs().maxCoeff();
   const double tiny = K * kEps * amax;
   for (int k = 0; k < K; ++k) {
     int piv = k;
