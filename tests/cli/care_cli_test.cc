@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+namespace care_cli_test {
 namespace {
 
 namespace fs = std::filesystem;
@@ -209,3 +210,4 @@ TEST_F(CareCli, BadInputIsAnErrorNamingFileAndKeyAndWritesNothing) {
 }
 
 }  // namespace
+}  // namespace care_cli_test

@@ -15,6 +15,7 @@
 #include "trms/parameters.h"
 
 namespace trms {
+namespace closed_loop_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -202,4 +203,5 @@ TEST(ClosedLoopCli, AMatLogGetsAMatInputFile) {
 }
 
 }  // namespace
+}  // namespace closed_loop_cli_test
 }  // namespace trms

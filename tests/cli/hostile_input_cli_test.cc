@@ -20,6 +20,7 @@
 #include "cli_test_util.h"
 
 namespace trms {
+namespace hostile_input_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -628,4 +629,5 @@ TEST(Messages, TimesArePrintedWithSensiblePrecision) {
 }
 
 }  // namespace
+}  // namespace hostile_input_cli_test
 }  // namespace trms

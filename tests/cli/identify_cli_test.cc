@@ -15,6 +15,7 @@
 #include "trms/plot.h"
 
 namespace trms {
+namespace identify_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -291,4 +292,5 @@ TEST_F(IdentifyCli, IterationLimitIsAFailureWithoutFitFile) {
 }
 
 }  // namespace
+}  // namespace identify_cli_test
 }  // namespace trms

@@ -11,6 +11,7 @@
 #include "cli_test_util.h"
 
 namespace trms {
+namespace init_auto_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -82,4 +83,5 @@ TEST(InitAutoCli, BadInitValueAndUnusableLogs) {
 }
 
 }  // namespace
+}  // namespace init_auto_cli_test
 }  // namespace trms

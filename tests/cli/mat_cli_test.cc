@@ -19,6 +19,7 @@
 #include "trms/tracking_validation.h"
 
 namespace trms {
+namespace mat_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -245,4 +246,5 @@ TEST(ValidateRecordedCli, BadRecordedRunsAreClearErrors) {
 }
 
 }  // namespace
+}  // namespace mat_cli_test
 }  // namespace trms

@@ -12,6 +12,7 @@
 #include "trms/log.h"
 
 namespace trms {
+namespace offsets_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -88,4 +89,5 @@ TEST(OffsetsCli, AChannelThatIsNotAnEncoderAngleIsAnError) {
 }
 
 }  // namespace
+}  // namespace offsets_cli_test
 }  // namespace trms

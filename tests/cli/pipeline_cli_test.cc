@@ -10,6 +10,7 @@
 #include "cli_test_util.h"
 
 namespace trms {
+namespace pipeline_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -206,4 +207,5 @@ TEST(EveryCommand, UnknownFlagsAndMissingRequiredFlagsExitTwo) {
 }
 
 }  // namespace
+}  // namespace pipeline_cli_test
 }  // namespace trms

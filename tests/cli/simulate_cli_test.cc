@@ -7,6 +7,7 @@
 #include "trms/log.h"
 
 namespace trms {
+namespace simulate_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -111,4 +112,5 @@ TEST(SimulateCli, BadInputExitsNonZeroWithOneLineAndNoOutput) {
 }
 
 }  // namespace
+}  // namespace simulate_cli_test
 }  // namespace trms

@@ -13,6 +13,7 @@
 #include "trms/log.h"
 
 namespace trms {
+namespace speed_scale_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -87,4 +88,5 @@ TEST(SpeedScaleCli, BadChannelsAreErrorsNamingTheFlag) {
 }
 
 }  // namespace
+}  // namespace speed_scale_cli_test
 }  // namespace trms

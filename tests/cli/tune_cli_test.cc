@@ -10,6 +10,7 @@
 #include "cli_test_util.h"
 
 namespace trms {
+namespace tune_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -165,4 +166,5 @@ TEST(TuneCli, BadInputIsAClearErrorAndWritesNothing) {
 }
 
 }  // namespace
+}  // namespace tune_cli_test
 }  // namespace trms

@@ -9,6 +9,7 @@
 #include "cli_test_util.h"
 
 namespace trms {
+namespace validate_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -183,9 +184,11 @@ TEST(ValidateCli, SameScenarioNameTwiceIsAnError) {
 }
 
 }  // namespace
+}  // namespace validate_cli_test
 }  // namespace trms
 
 namespace trms {
+namespace validate_cli_test {
 namespace {
 
 // A controller with a state estimator on a scenario with `measurement`: the
@@ -249,4 +252,5 @@ TEST(ValidateCli, EstimatorFlagGivesTheControllerAnEstimator) {
 }
 
 }  // namespace
+}  // namespace validate_cli_test
 }  // namespace trms

@@ -17,6 +17,7 @@
 #include "trms/parameters.h"
 
 namespace trms {
+namespace voltage_cli_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -249,4 +250,5 @@ TEST(VoltageCli, TuneAVoltageModelKeepsTheBoxInVolts) {
 }
 
 }  // namespace
+}  // namespace voltage_cli_test
 }  // namespace trms

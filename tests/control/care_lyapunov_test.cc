@@ -8,37 +8,15 @@
 #include <gtest/gtest.h>
 
 #include "care_impl.h"
+#include "care_lyapunov_util.h"
 
 namespace trms::care_detail {
+namespace care_lyapunov_test {
 namespace {
 
-template <int N>
-using Ws = Workspace<N, 1>;
-
-template <int N>
-Eigen::Matrix<double, N, N> Random(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  Eigen::Matrix<double, N, N> a;
-  for (int j = 0; j < N; ++j) {
-    for (int i = 0; i < N; ++i) a(i, j) = g(rng);
-  }
-  return a;
-}
-
-// Solves with both methods; expects success, agreement and a small residual.
-template <int N>
-void ExpectBothSolve(const Eigen::Matrix<double, N, N>& Ac, const Eigen::Matrix<double, N, N>& W) {
-  Ws<N> elimination, schur;
-  elimination.Ac = schur.Ac = Ac;
-  elimination.W = schur.W = W;
-  ASSERT_TRUE(SolveLyapunovElimination(elimination));
-  ASSERT_TRUE(SolveLyapunovBartelsStewart(schur));
-  const auto& X = schur.X;
-  EXPECT_EQ(X, X.transpose());
-  const double scale = 2 * Ac.norm() * X.norm() + W.norm();
-  EXPECT_LE((Ac.transpose() * X + X * Ac + W).norm(), 1e-14 * scale);
-  EXPECT_LE((X - elimination.X).norm(), 1e-11 * X.norm());
-}
+using lyapunov_test_util::ExpectBothSolve;
+using lyapunov_test_util::Random;
+using lyapunov_test_util::Ws;
 
 TEST(FixedLyapunov, BartelsStewartAgreesWithEliminationOnStableMatrices) {
   std::mt19937_64 rng(11);
@@ -60,90 +38,6 @@ TEST(FixedLyapunov, BartelsStewartAgreesWithEliminationOnUnstableMatrices) {
     const Eigen::Matrix<double, 6, 6> Ac = Random<6>(rng), G = Random<6>(rng);
     const Eigen::Matrix<double, 6, 6> W = G + G.transpose();
     ASSERT_NO_FATAL_FAILURE(ExpectBothSolve<6>(Ac, W)) << "trial " << trial;
-  }
-}
-
-// Ac with the second-order structure (rows 0, 1 the unit rows e_2', e_3'):
-// the 18-unknown solve against the 21-unknown elimination.
-Eigen::Matrix<double, 6, 6> WithPositionRows(Eigen::Matrix<double, 6, 6> Ac) {
-  Ac.topRows<2>().setZero();
-  Ac(0, 2) = Ac(1, 3) = 1;
-  return Ac;
-}
-
-void ExpectSecondOrderSolves(const Eigen::Matrix<double, 6, 6>& Ac,
-                             const Eigen::Matrix<double, 6, 6>& W) {
-  Ws<6> elimination, reduced;
-  elimination.Ac = reduced.Ac = Ac;
-  elimination.W = reduced.W = W;
-  ASSERT_TRUE(HasPositionRows(reduced));
-  ASSERT_TRUE(SolveLyapunovElimination(elimination));
-  ASSERT_TRUE(SolveLyapunovSecondOrder(reduced));
-  const auto& X = reduced.X;
-  EXPECT_EQ(X, X.transpose());
-  const double scale = 2 * Ac.norm() * X.norm() + W.norm();
-  EXPECT_LE((Ac.transpose() * X + X * Ac + W).norm(), 1e-14 * scale);
-  EXPECT_LE((X - elimination.X).norm(), 1e-11 * X.norm());
-}
-
-TEST(FixedLyapunov, SecondOrderSolveAgreesWithEliminationOnDampedMatrices) {
-  std::mt19937_64 rng(15);
-  for (int trial = 0; trial < 50; ++trial) {
-    // A random [0 I 0; G H] with a restoring and damping feedback in the last
-    // four rows (as A - B K for a stabilising K).
-    Eigen::Matrix<double, 6, 6> Ac = WithPositionRows(Random<6>(rng));
-    Ac.bottomRows<4>().leftCols<2>() -= 2 * Eigen::Matrix<double, 4, 2>::Identity();
-    Ac.bottomRows<4>().rightCols<4>() -= 3 * Eigen::Matrix4d::Identity();
-    const Eigen::Matrix<double, 6, 6> G = Random<6>(rng);
-    ASSERT_NO_FATAL_FAILURE(ExpectSecondOrderSolves(Ac, G * G.transpose())) << "trial " << trial;
-  }
-}
-
-TEST(FixedLyapunov, SecondOrderSolveAgreesWithEliminationOnUnstableMatrices) {
-  std::mt19937_64 rng(16);
-  for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Matrix<double, 6, 6> Ac = WithPositionRows(Random<6>(rng)), G = Random<6>(rng);
-    ASSERT_NO_FATAL_FAILURE(ExpectSecondOrderSolves(Ac, G + G.transpose())) << "trial " << trial;
-  }
-}
-
-TEST(FixedLyapunov, SolveLyapunovTakesTheSecondOrderSolveOnlyForItsStructure) {
-  std::mt19937_64 rng(17);
-  const Eigen::Matrix<double, 6, 6> G = Random<6>(rng);
-  Ws<6> ws;
-  ws.Ac = WithPositionRows(Random<6>(rng));
-  ws.W = G * G.transpose();
-  EXPECT_TRUE(HasPositionRows(ws));
-  ws.Ac(1, 0) = 1e-300;  // no longer a unit row: the full elimination
-  EXPECT_FALSE(HasPositionRows(ws));
-  ASSERT_TRUE(SolveLyapunov(ws));
-  const double scale = 2 * ws.Ac.norm() * ws.X.norm() + ws.W.norm();
-  EXPECT_LE((ws.Ac.transpose() * ws.X + ws.X * ws.Ac + ws.W).norm(), 1e-14 * scale);
-}
-
-TEST(FixedLyapunov, SecondOrderSolveRejectsSingularEquations) {
-  // lambda = 0 (a position with no restoring force, no damping): Ac's
-  // eigenvalues include +-lambda pairs summing to zero.
-  Eigen::Matrix<double, 6, 6> Ac = Eigen::Matrix<double, 6, 6>::Zero();
-  Ac(0, 2) = Ac(1, 3) = 1;
-  Ac(2, 2) = -1;  // pitch damped, yaw a free double integrator
-  Ac(4, 4) = -2;
-  Ac(5, 5) = -3;
-  Ws<6> ws;
-  ws.Ac = Ac;
-  ws.W = Eigen::Matrix<double, 6, 6>::Identity();
-  EXPECT_FALSE(SolveLyapunovSecondOrder(ws));
-}
-
-TEST(FixedLyapunov, SmallSizes) {
-  std::mt19937_64 rng(13);
-  for (int trial = 0; trial < 20; ++trial) {
-    const Eigen::Matrix2d M = Random<2>(rng), G = Random<2>(rng);
-    ASSERT_NO_FATAL_FAILURE(
-        ExpectBothSolve<2>(M - (M.norm() + 0.1) * Eigen::Matrix2d::Identity(), G * G.transpose()));
-    const Eigen::Matrix<double, 1, 1> a = Random<1>(rng);
-    ASSERT_NO_FATAL_FAILURE(
-        ExpectBothSolve<1>(a, Eigen::Matrix<double, 1, 1>::Constant(1.5)));
   }
 }
 
@@ -184,4 +78,5 @@ TEST(FixedLyapunov, SingularEquationsAreRejectedByBartelsStewart) {
 }
 
 }  // namespace
+}  // namespace care_lyapunov_test
 }  // namespace trms::care_detail

@@ -10,6 +10,7 @@
 #include "trms/care.h"
 
 namespace trms {
+namespace care_status_test {
 namespace {
 
 using Eigen::MatrixXd;
@@ -185,4 +186,5 @@ TEST(CareStatusTest, NamesAndOptions) {
 }
 
 }  // namespace
+}  // namespace care_status_test
 }  // namespace trms

@@ -15,6 +15,7 @@
 #include "care_test_util.h"
 
 namespace trms {
+namespace care_test {
 namespace {
 
 using Eigen::MatrixXd;
@@ -228,4 +229,5 @@ TEST(Care, ExtremeControlWeights) {
 }
 
 }  // namespace
+}  // namespace care_test
 }  // namespace trms

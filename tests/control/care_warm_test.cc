@@ -16,6 +16,7 @@
 #include "trms/model.h"
 
 namespace trms {
+namespace care_warm_test {
 namespace {
 
 using Eigen::MatrixXd;
@@ -271,4 +272,5 @@ TEST(CareFixed, SolveAndSolveWarmDoNotAllocate) {
 }
 
 }  // namespace
+}  // namespace care_warm_test
 }  // namespace trms

@@ -15,6 +15,7 @@
 #include "trms/care.h"
 
 namespace trms {
+namespace carex_test {
 namespace {
 
 using Eigen::MatrixXd;
@@ -109,4 +110,5 @@ TEST(Carex, MeetsSciPyAccuracy) {
 }
 
 }  // namespace
+}  // namespace carex_test
 }  // namespace trms

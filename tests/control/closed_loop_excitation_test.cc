@@ -12,6 +12,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace closed_loop_excitation_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -206,4 +207,5 @@ TEST(ClosedLoopExcitation, BadInputsAreErrorsNamingTheField) {
 }
 
 }  // namespace
+}  // namespace closed_loop_excitation_test
 }  // namespace trms

@@ -12,6 +12,7 @@
 #include "trms/tracking_validation.h"
 
 namespace trms {
+namespace closed_loop_test {
 namespace {
 
 using testing::SourcePath;
@@ -385,4 +386,5 @@ TEST(ClosedLoop, TracesCsvHasTheDocumentedColumns) {
 }
 
 }  // namespace
+}  // namespace closed_loop_test
 }  // namespace trms

@@ -24,6 +24,7 @@
 #include "trms/parallel.h"
 
 namespace trms {
+namespace cmaes_test {
 namespace {
 
 constexpr int kN = 10;
@@ -578,4 +579,5 @@ TEST(CmaesDeathTest, NanCostAndWrongCountAbort) {
 }
 
 }  // namespace
+}  // namespace cmaes_test
 }  // namespace trms

@@ -6,6 +6,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace controller_config_test {
 namespace {
 
 using testing::InputErrorOf;
@@ -247,4 +248,5 @@ TEST(ControllerConfig, IsValidNamesTheField) {
 }
 
 }  // namespace
+}  // namespace controller_config_test
 }  // namespace trms

@@ -16,6 +16,7 @@
 #include "trms/tracking_validation.h"
 
 namespace trms {
+namespace estimator_disturbance_test {
 namespace {
 
 const char kBase[] =
@@ -139,4 +140,5 @@ TEST(EkfDisturbanceModel, IntegratedRandomWalkFollowsTheSineAndItsRate) {
 }
 
 }  // namespace
+}  // namespace estimator_disturbance_test
 }  // namespace trms

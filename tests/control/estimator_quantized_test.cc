@@ -13,6 +13,7 @@
 #include "trms/model.h"
 
 namespace trms {
+namespace estimator_quantized_test {
 namespace {
 
 constexpr double kStep = 2 * M_PI / 2048;
@@ -154,4 +155,5 @@ TEST(EkfQuantized, FarOutsideTheCellFallsBackToTheGaussianUpdate) {
 }
 
 }  // namespace
+}  // namespace estimator_quantized_test
 }  // namespace trms

@@ -20,6 +20,7 @@
 #include "trms/validation_report.h"
 
 namespace trms {
+namespace estimator_test {
 namespace {
 
 ControllerConfig Encoders() {
@@ -379,4 +380,5 @@ TEST(Ekf, ValidationGivesAFullStateControllerTheEstimatorOnMeasuredScenarios) {
 }
 
 }  // namespace
+}  // namespace estimator_test
 }  // namespace trms

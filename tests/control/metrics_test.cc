@@ -10,6 +10,7 @@
 #include "trms/metrics.h"
 
 namespace trms {
+namespace metrics_test {
 namespace {
 
 constexpr double kH = 0.125;
@@ -278,4 +279,5 @@ TEST(MetricsTest, DistributionAndStepTimeSummaries) {
 }
 
 }  // namespace
+}  // namespace metrics_test
 }  // namespace trms

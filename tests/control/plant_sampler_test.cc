@@ -10,6 +10,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace plant_sampler_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -116,4 +117,5 @@ TEST(PlantSampler, RejectsBadReports) {
 }
 
 }  // namespace
+}  // namespace plant_sampler_test
 }  // namespace trms

@@ -14,6 +14,7 @@
 #include "trms/simulator.h"
 
 namespace trms {
+namespace rh_lqr_test {
 namespace {
 
 using testing::MakeScenario;
@@ -473,4 +474,5 @@ TEST(Controller, FactoryAndEventNames) {
 }
 
 }  // namespace
+}  // namespace rh_lqr_test
 }  // namespace trms

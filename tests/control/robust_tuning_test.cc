@@ -6,6 +6,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace robust_tuning_test {
 namespace {
 
 using trms::testing::SourcePath;
@@ -138,4 +139,5 @@ TEST(RobustTuning, RobustTuneScoresFailuresAndRunsTheGuard) {
 }
 
 }  // namespace
+}  // namespace robust_tuning_test
 }  // namespace trms

@@ -8,6 +8,7 @@
 #include "trms/excitation.h"
 
 namespace trms {
+namespace scenario_test {
 namespace {
 
 using testing::InputErrorOf;
@@ -288,4 +289,5 @@ INSTANTIATE_TEST_SUITE_P(
         Rejection{Minimal("thresholds: [1]\n"), "s.yaml:11: thresholds: expected a map"}));
 
 }  // namespace
+}  // namespace scenario_test
 }  // namespace trms

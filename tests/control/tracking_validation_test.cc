@@ -8,6 +8,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace tracking_validation_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -179,4 +180,5 @@ TEST(Validation, OptionsChecked) {
 }
 
 }  // namespace
+}  // namespace tracking_validation_test
 }  // namespace trms

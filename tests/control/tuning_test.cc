@@ -9,6 +9,7 @@
 #include "trms/plant_sampler.h"
 
 namespace trms {
+namespace tuning_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -289,4 +290,5 @@ TEST(Tuning, BoundsFromTheControllerFilesTuningSection) {
 }
 
 }  // namespace
+}  // namespace tuning_test
 }  // namespace trms

@@ -17,6 +17,7 @@
 #include "trms/parameters.h"
 
 namespace trms {
+namespace equation_error_test {
 namespace {
 
 // The reference: the weighted errors w (a - f_acc) or w M (a - f_acc) of the
@@ -143,4 +144,5 @@ TEST(EquationError, RejectsAnInvalidParameterSet) {
 }
 
 }  // namespace
+}  // namespace equation_error_test
 }  // namespace trms

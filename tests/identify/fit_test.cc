@@ -20,6 +20,7 @@
 #include "trms/validation.h"
 
 namespace trms {
+namespace fit_test {
 namespace {
 
 using testing::SourcePath;
@@ -581,4 +582,5 @@ TEST_F(FitBadInput, IterationLimitIsAFailedFit) {
 }
 
 }  // namespace
+}  // namespace fit_test
 }  // namespace trms

@@ -18,6 +18,7 @@
 #include "trms/initial_estimate.h"
 
 namespace trms {
+namespace initial_estimate_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -96,10 +97,12 @@ TEST(InitialEstimate, EquationErrorRecoversTheConstantsFromFarOff) {
 }
 
 }  // namespace
+}  // namespace initial_estimate_test
 }  // namespace trms
 
 
 namespace trms {
+namespace initial_estimate_test {
 namespace {
 
 // Logs the regression cannot use: named, with the missing column.
@@ -125,4 +128,5 @@ TEST(InitialEstimate, AnglesOnlyAndMismatchedLogsAreRejected) {
 }
 
 }  // namespace
+}  // namespace initial_estimate_test
 }  // namespace trms

@@ -7,6 +7,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace log_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -126,4 +127,5 @@ TEST(Log, ParseStateColumns) {
 }
 
 }  // namespace
+}  // namespace log_test
 }  // namespace trms

@@ -14,6 +14,7 @@
 #include "trms/errors.h"
 
 namespace trms {
+namespace mat_log_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -320,4 +321,5 @@ TEST(MatLog, NotAMatFile) {
 }
 
 }  // namespace
+}  // namespace mat_log_test
 }  // namespace trms

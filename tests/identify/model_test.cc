@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 namespace trms {
+namespace model_test {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -144,4 +145,5 @@ TEST(Model, RejectsNonFiniteState) {
 }
 
 }  // namespace
+}  // namespace model_test
 }  // namespace trms

@@ -15,6 +15,7 @@
 #include "trms/offsets.h"
 
 namespace trms {
+namespace offsets_test {
 namespace {
 
 using testing::SourcePath;
@@ -275,4 +276,5 @@ TEST(FitOffsets, OnlyEncoderAnglesAreValidOptions) {
 }
 
 }  // namespace
+}  // namespace offsets_test
 }  // namespace trms

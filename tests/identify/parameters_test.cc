@@ -8,6 +8,7 @@
 #include "trms/io.h"
 
 namespace trms {
+namespace parameters_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -118,4 +119,5 @@ TEST(Parameters, MissingFileNamed) {
 }
 
 }  // namespace
+}  // namespace parameters_test
 }  // namespace trms

@@ -22,6 +22,7 @@
 #include "trms/validation.h"
 
 namespace trms {
+namespace prediction_test {
 namespace {
 
 using testing::SourcePath;
@@ -419,4 +420,5 @@ TEST(Quantization, EncoderAnglesFitAtTheNoiseLevelWithTheQuantisationModel) {
 }
 
 }  // namespace
+}  // namespace prediction_test
 }  // namespace trms

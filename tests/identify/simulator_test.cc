@@ -8,6 +8,7 @@
 #include "trms/excitation.h"
 
 namespace trms {
+namespace simulator_test {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -268,4 +269,5 @@ TEST(Simulator, OptionsValidated) {
 }
 
 }  // namespace
+}  // namespace simulator_test
 }  // namespace trms

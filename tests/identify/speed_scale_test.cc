@@ -14,6 +14,7 @@
 #include "trms/speed_scale.h"
 
 namespace trms {
+namespace speed_scale_test {
 namespace {
 
 using testing::SourcePath;
@@ -305,4 +306,5 @@ TEST(FitSpeedScale, AChannelInNoLogIsAnError) {
 }
 
 }  // namespace
+}  // namespace speed_scale_test
 }  // namespace trms

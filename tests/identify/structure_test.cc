@@ -20,6 +20,7 @@
 #include "trms/parameters.h"
 
 namespace trms {
+namespace structure_test {
 namespace {
 
 using ::testing::HasSubstr;
@@ -527,4 +528,5 @@ TEST(ModelStructure, ReversingTheTailRecoversAsymmetricCoefficients) {
 }
 
 }  // namespace
+}  // namespace structure_test
 }  // namespace trms
