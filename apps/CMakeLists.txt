@@ -11,3 +11,4 @@ target_link_libraries(trms_cli PUBLIC trms_report trms_control trms_identify CLI
 trms_precompile(trms_cli CLI/CLI.hpp Eigen/Dense nlohmann/json.hpp)
 add_executable(trms ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 target_link_libraries(trms PRIVATE trms_cli trms_warnings)
+trms_unity(trms_cli 5)

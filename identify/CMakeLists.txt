@@ -9,3 +9,5 @@ target_link_libraries(trms_identify
           SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           Threads::Threads PkgConfig::MATIO trms_warnings)
 trms_precompile(trms_identify Eigen/Dense ceres/jet.h)
+# Unity units (cmake/TrmsPch.cmake); the fit and the offsets (12-20 s, ~1 GB each) on their own.
+trms_unity(trms_identify 5 SKIP ${CMAKE_CURRENT_SOURCE_DIR}/src/fit.cc ${CMAKE_CURRENT_SOURCE_DIR}/src/offsets.cc)

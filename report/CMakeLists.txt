@@ -11,3 +11,4 @@ target_link_libraries(trms_report
   PUBLIC trms_control trms_identify nlohmann_json::nlohmann_json
   PRIVATE trms_warnings)
 trms_precompile(trms_report Eigen/Core nlohmann/json.hpp)
+trms_unity(trms_report 2)

@@ -72,6 +72,7 @@ if(TRMS_BUILD_BENCHMARKS)
   target_include_directories(trms_bench PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
   target_link_libraries(trms_bench PRIVATE LAPACK::LAPACK)
   trms_precompile(trms_bench benchmark/benchmark.h Eigen/Dense)
+  trms_unity(trms_bench 4)
 endif()
 
 # find_package(trms) from another project: install this build into a private
