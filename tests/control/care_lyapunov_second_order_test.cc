@@ -9,21 +9,16 @@
 #include <gtest/gtest.h>
 
 #include "care_impl.h"
+#include "care_lyapunov_util.h"
 
 namespace trms::care_detail {
 namespace care_lyapunov_second_order_test {
 namespace {
 
-using Ws = Workspace<6, 1>;
+using lyapunov_test_util::ExpectSolution;
+using Ws = lyapunov_test_util::Ws<6>;
 
-Eigen::Matrix<double, 6, 6> Random(std::mt19937_64& rng) {
-  std::normal_distribution<double> g;
-  Eigen::Matrix<double, 6, 6> a;
-  for (int j = 0; j < 6; ++j) {
-    for (int i = 0; i < 6; ++i) a(i, j) = g(rng);
-  }
-  return a;
-}
+Eigen::Matrix<double, 6, 6> Random(std::mt19937_64& rng) { return lyapunov_test_util::Random<6>(rng); }
 
 // Ac with the second-order structure (rows 0, 1 the unit rows e_2', e_3'):
 // the 18-unknown solve against the 21-unknown elimination.
@@ -41,11 +36,7 @@ void ExpectSecondOrderSolves(const Eigen::Matrix<double, 6, 6>& Ac,
   ASSERT_TRUE(HasPositionRows(reduced));
   ASSERT_TRUE(SolveLyapunovElimination(elimination));
   ASSERT_TRUE(SolveLyapunovSecondOrder(reduced));
-  const auto& X = reduced.X;
-  EXPECT_EQ(X, X.transpose());
-  const double scale = 2 * Ac.norm() * X.norm() + W.norm();
-  EXPECT_LE((Ac.transpose() * X + X * Ac + W).norm(), 1e-14 * scale);
-  EXPECT_LE((X - elimination.X).norm(), 1e-11 * X.norm());
+  ExpectSolution<6>(Ac, W, reduced.X, elimination.X);
 }
 
 TEST(FixedLyapunov, SecondOrderSolveAgreesWithEliminationOnDampedMatrices) {

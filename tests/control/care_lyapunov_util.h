@@ -25,6 +25,18 @@ inline Eigen::Matrix<double, N, N> Random(std::mt19937_64& rng) {
   return a;
 }
 
+// X solves Ac' X + X Ac = -W: symmetric, a small residual, and agrees with
+// X_ref (another method's solution).
+template <int N>
+inline void ExpectSolution(const Eigen::Matrix<double, N, N>& Ac, const Eigen::Matrix<double, N, N>& W,
+                           const Eigen::Matrix<double, N, N>& X,
+                           const Eigen::Matrix<double, N, N>& X_ref) {
+  EXPECT_EQ(X, X.transpose());
+  const double scale = 2 * Ac.norm() * X.norm() + W.norm();
+  EXPECT_LE((Ac.transpose() * X + X * Ac + W).norm(), 1e-14 * scale);
+  EXPECT_LE((X - X_ref).norm(), 1e-11 * X.norm());
+}
+
 // Solves with both methods; expects success, agreement and a small residual.
 template <int N>
 inline void ExpectBothSolve(const Eigen::Matrix<double, N, N>& Ac, const Eigen::Matrix<double, N, N>& W) {
@@ -33,11 +45,7 @@ inline void ExpectBothSolve(const Eigen::Matrix<double, N, N>& Ac, const Eigen::
   elimination.W = schur.W = W;
   ASSERT_TRUE(SolveLyapunovElimination(elimination));
   ASSERT_TRUE(SolveLyapunovBartelsStewart(schur));
-  const auto& X = schur.X;
-  EXPECT_EQ(X, X.transpose());
-  const double scale = 2 * Ac.norm() * X.norm() + W.norm();
-  EXPECT_LE((Ac.transpose() * X + X * Ac + W).norm(), 1e-14 * scale);
-  EXPECT_LE((X - elimination.X).norm(), 1e-11 * X.norm());
+  ExpectSolution<N>(Ac, W, schur.X, elimination.X);
 }
 
 }  // namespace trms::care_detail::lyapunov_test_util
