@@ -144,7 +144,9 @@ CareResult SolveCareWarm(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 // workspace; tests/control/care_warm_test.cc counts malloc calls to prove it).
 // Same mathematics and statuses as the functions above, except that the
 // Newton step's Lyapunov equation is solved as a linear system in the
-// n(n+1)/2 unknowns of the symmetric X (see care.cc), hence N <= 12.
+// n(n+1)/2 unknowns of the symmetric X (see care.cc), hence N <= 12; in
+// n(n+1)/2 - 3 when the closed loop A - B K has the second-order structure
+// [0 I 0; G H] (the TRMS's always: control/src/care_impl.h).
 // Explicitly instantiated for <6,2> in control/src/care_fixed.cc (the tests
 // instantiate <1,1> and <2,1> from the private control/src/care_impl.h); other
 // sizes need such a line. Not thread-safe per object (one solver per thread).
