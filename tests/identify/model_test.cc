@@ -64,6 +64,49 @@ TEST(Model, MassMatrixSpdOverPitchRange) {
   }
 }
 
+// The model's structured solve of M a = b against Eigen's Cholesky, and its
+// positive-definiteness verdict against Cholesky's, with the inertias varied
+// across and beyond the SPD boundary.
+TEST(Model, MassMatrixSolveMatchesCholesky) {
+  const Parameters nominal = NominalParameters();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u01(0, 1);
+  int spd = 0, not_spd = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Parameters p = nominal;
+    // Up to 3x off each inertia, the coupling terms with either sign.
+    p.a1 = nominal.a1 * 3 * u01(rng);
+    p.a2 = nominal.a2 * (6 * u01(rng) - 3);
+    p.a3 = nominal.a3 * (6 * u01(rng) - 3);
+    p.a4 = nominal.a4 * 3 * u01(rng);
+    p.a5 = nominal.a5 * (3 * u01(rng) - 0.5);
+    p.a6 = nominal.a6 * (3 * u01(rng) - 0.2);
+    p.a7 = nominal.a7 * (3 * u01(rng) - 0.2);
+    const double av = -kPi / 2 + kPi * u01(rng);
+    const Eigen::Matrix4d M = MassMatrix(av, p);
+    const Eigen::Vector4d b = Eigen::Vector4d::Random();
+    Eigen::Vector4d a;
+    const bool ok = SolveMassMatrix(M, b, &a);
+    const Eigen::LLT<Eigen::Matrix4d> llt(M);
+    const bool llt_ok = llt.info() == Eigen::Success;
+    // Near the boundary the two verdicts may differ by rounding only.
+    const double lambda_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(M).eigenvalues()(0);
+    if (std::abs(lambda_min) > 1e-12 * M.norm()) {
+      EXPECT_EQ(ok, llt_ok) << "trial " << trial << ": smallest eigenvalue " << lambda_min;
+    }
+    if (ok && llt_ok) {
+      ++spd;
+      const Eigen::Vector4d expected = llt.solve(b);
+      EXPECT_LE((M * a - b).norm(), 1e-12 * (M.norm() * a.norm() + b.norm())) << "trial " << trial;
+      EXPECT_LE((a - expected).norm(), 1e-8 * expected.norm() / (lambda_min / M.norm())) << trial;
+    } else if (!ok && !llt_ok) {
+      ++not_spd;
+    }
+  }
+  EXPECT_GT(spd, 200);
+  EXPECT_GT(not_spd, 200);
+}
+
 TEST(Model, DisturbanceEntersPitchAndYawOnly) {
   const Parameters p = NominalParameters();
   const Equilibrium eq = ComputeEquilibrium(p, 0.0, 0.0);

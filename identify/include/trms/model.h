@@ -68,38 +68,38 @@ Eigen::Matrix<T, 4, 4> MassMatrix(const T& alpha_v, const ParameterSet<T>& p) {
   return MassMatrixSinCos(T(sin(alpha_v)), T(cos(alpha_v)), p);
 }
 
-// Solves M a = b for a symmetric positive definite 4 x 4 M by Cholesky
-// (M = L L'), written out for the fixed size: Eigen's LLT runs its general
-// unblocked loops here, which took a fifth of the model's time in the closed
-// loop's profile. Returns false when M is not positive definite (a pivot
-// that is not > 0, NaN included).
+// Solves M a = b for the mass matrix above (MassMatrixSinCos's pattern:
+// M(0,2) = M(1,3) = M(2,3) = 0, M(0,3) = M(3,3) = a6), by its structure:
+// rows 2 and 3 give a_2 = (b_2 - a7 c a_1) / a7 and a_3 = (b_3 - a6 a_0) / a6,
+// and (a_0, a_1) solve the 2x2 Schur complement of diag(a6, a7),
+//   S = | a1 - a6   i12         |   S (a_0, a_1) = (b_0 - b_3, b_1 - c b_2).
+//       | i12       i22 - a7 c^2 |
+// M is positive definite exactly when a6, a7 > 0 and S is, so the check is
+// the Cholesky test's. Three divisions and no square root instead of a
+// general 4x4 Cholesky: it was a fifth of the plant's time in the closed
+// loop (BM_ClosedLoopFig4LqrHover). Returns false when M is not positive
+// definite (a pivot that is not > 0, NaN included).
 template <typename T>
-bool SolveSpd4(const Eigen::Matrix<T, 4, 4>& M, const Eigen::Matrix<T, 4, 1>& b,
-               Eigen::Matrix<T, 4, 1>* a) {
-  using std::sqrt;
-  T L[4][4];
-  for (int j = 0; j < 4; ++j) {
-    T d = M(j, j);
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    if (!(d > T(0))) return false;
-    L[j][j] = sqrt(d);
-    for (int i = j + 1; i < 4; ++i) {
-      T v = M(i, j);
-      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
-      L[i][j] = v / L[j][j];
-    }
-  }
-  T y[4];
-  for (int i = 0; i < 4; ++i) {
-    T v = b(i);
-    for (int k = 0; k < i; ++k) v -= L[i][k] * y[k];
-    y[i] = v / L[i][i];
-  }
-  for (int i = 3; i >= 0; --i) {
-    T v = y[i];
-    for (int k = i + 1; k < 4; ++k) v -= L[k][i] * (*a)(k);
-    (*a)(i) = v / L[i][i];
-  }
+bool SolveMassMatrix(const Eigen::Matrix<T, 4, 4>& M, const Eigen::Matrix<T, 4, 1>& b,
+                     Eigen::Matrix<T, 4, 1>* a) {
+  const T& a6 = M(3, 3);
+  const T& a7 = M(2, 2);
+  if (!(a6 > T(0)) || !(a7 > T(0))) return false;
+  const T g3 = M(0, 3) / a6;  // 1
+  const T g2 = M(1, 2) / a7;  // c
+  const T s00 = M(0, 0) - g3 * M(0, 3);
+  const T s01 = M(0, 1);
+  const T s11 = M(1, 1) - g2 * M(1, 2);
+  const T det = s00 * s11 - s01 * s01;
+  if (!(s00 > T(0)) || !(det > T(0))) return false;
+  const T r0 = b(0) - g3 * b(3);
+  const T r1 = b(1) - g2 * b(2);
+  const T a0 = (s11 * r0 - s01 * r1) / det;
+  const T a1 = (s00 * r1 - s01 * r0) / det;
+  (*a)(0) = a0;
+  (*a)(1) = a1;
+  (*a)(2) = (b(2) - M(1, 2) * a1) / a7;
+  (*a)(3) = (b(3) - M(0, 3) * a0) / a6;
   return true;
 }
 
@@ -118,9 +118,9 @@ struct TrmsModel {
     T ratio2;
     Sides(x, u, d, p, &M, &rhs, &ratio2);
 
-    // M is SPD over the valid domain: solve by Cholesky, never invert.
+    // M is SPD over the valid domain: solved by its structure, never inverted.
     Eigen::Matrix<T, 4, 1> acc;
-    if (!SolveSpd4(M, rhs, &acc)) return false;
+    if (!SolveMassMatrix(M, rhs, &acc)) return false;
 
     xdot[0] = x[kDAlphaV];
     xdot[1] = x[kDAlphaH];
