@@ -18,6 +18,7 @@
 #include "trms/controller_config.h"
 #include "trms/scenario.h"
 #include "trms/simulator.h"
+#include "trms/steady_state.h"
 
 namespace {
 
@@ -193,5 +194,41 @@ void BM_ClosedLoopFig4LqrHoverCvode(benchmark::State& state) {
   ClosedLoopBenchmark(state, ControllerType::kLqrHover, CvodeLoop());
 }
 BENCHMARK(BM_ClosedLoopFig4LqrHoverCvode)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+namespace {
+
+// Step 3 alone: F = [A B; C 0] factorised at a tracking state of the fig4
+// loop's model (its linearisation at the 0.1, 0.2 rad equilibrium, rates
+// added), then one solve. BM_SteadyStateStructured is the controller's path
+// (the 4x4 block and the exact rcond), BM_SteadyStateGeneral the 8x8 LU and
+// its rcond estimate on the same F, the path before.
+void SteadyStateBenchmark(benchmark::State& state, SteadyStateMatrix::Path path) {
+  const Parameters p = NominalParameters();
+  const Equilibrium eq = ComputeEquilibrium(p, 0.1, 0.2);
+  StateVector x = eq.x;
+  x(kDAlphaV) = 0.1;
+  x(kDAlphaH) = -0.05;
+  const Linearization lin = Linearize(p, x, eq.u);
+  SteadyStateMatrix ss(path);
+  SteadyStateMatrix::Vector8 rhs;
+  rhs << 0.01, -0.02, 0.3, -0.1, 0.5, 0.2, 0.1, 0.2;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(ss.Factorize(lin.A, lin.B));
+    SteadyStateMatrix::Vector8 z = ss.Solve(rhs);
+    benchmark::DoNotOptimize(z);
+  }
+  state.counters["rcond"] = ss.rcond();
+  state.counters["structured"] = ss.structured();
+}
+void BM_SteadyStateStructured(benchmark::State& state) {
+  SteadyStateBenchmark(state, SteadyStateMatrix::Path::kAuto);
+}
+BENCHMARK(BM_SteadyStateStructured);
+void BM_SteadyStateGeneral(benchmark::State& state) {
+  SteadyStateBenchmark(state, SteadyStateMatrix::Path::kGeneral);
+}
+BENCHMARK(BM_SteadyStateGeneral);
 
 }  // namespace
