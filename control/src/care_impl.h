@@ -704,6 +704,34 @@ Outcome CheckClosedLoopEigenvalues(Ws& ws) {
   return Outcome();
 }
 
+// Cholesky's test of the symmetric S (its lower triangle): every pivot > 0,
+// NaN failing. Fixed sizes run it written out for the size: Eigen's LLT
+// takes its general unblocked loops at 6x6, ~4 % of the fig4 loop for the
+// two tests at every solve; dynamic sizes use the LLT workspace *llt.
+template <class Mat, class Llt>
+bool PositiveDefinite(const Mat& S, Llt* llt) {
+  constexpr int n = Mat::RowsAtCompileTime;
+  if constexpr (n == kDyn) {
+    llt->compute(S);
+    return llt->info() == Eigen::Success;
+  } else {
+    double L[n][n];
+    for (int j = 0; j < n; ++j) {
+      double d = S(j, j);
+      for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+      if (!(d > 0)) return false;
+      L[j][j] = std::sqrt(d);
+      const double inv = 1.0 / L[j][j];
+      for (int i = j + 1; i < n; ++i) {
+        double v = S(i, j);
+        for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+        L[i][j] = v * inv;
+      }
+    }
+    return true;
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Gain, residual and the stabilising check of a candidate ws.X.
 // want_eigenvalues: fill ws.closed_loop (the dynamic result reports them);
@@ -722,18 +750,14 @@ Outcome Finish(Ws& ws, const CareOptions& options, bool residual_known, bool wan
   }
   ws.Ac.noalias() = ws.A - ws.B * ws.K;
   bool certified = false;
-  if (!want_eigenvalues) {
-    ws.x_llt.compute(ws.X);
-    if (ws.x_llt.info() == Eigen::Success) {
-      ws.T1.noalias() = ws.Ac.transpose() * ws.X;
-      ws.W = -(ws.T1 + ws.T1.transpose());
-      // A margin above the rounding of W = -(Ac'X + X Ac), so that a pass is
-      // a proof: each entry is computed to about n eps ||Ac|| ||X||.
-      const double margin = 100.0 * ws.n * kEps * 2.0 * ws.T1.norm();
-      ws.W.diagonal().array() -= margin;
-      ws.w_llt.compute(ws.W);
-      certified = ws.w_llt.info() == Eigen::Success;
-    }
+  if (!want_eigenvalues && PositiveDefinite(ws.X, &ws.x_llt)) {
+    ws.T1.noalias() = ws.Ac.transpose() * ws.X;
+    ws.W = -(ws.T1 + ws.T1.transpose());
+    // A margin above the rounding of W = -(Ac'X + X Ac), so that a pass is
+    // a proof: each entry is computed to about n eps ||Ac|| ||X||.
+    const double margin = 100.0 * ws.n * kEps * 2.0 * ws.T1.norm();
+    ws.W.diagonal().array() -= margin;
+    certified = PositiveDefinite(ws.W, &ws.w_llt);
   }
   if (!certified) {
     const Outcome o = CheckClosedLoopEigenvalues(ws);
