@@ -47,8 +47,9 @@ void RhLqr::Reset() {
   s_ = 1.0;
   have_X_ = false;
   have_X_prev_ = false;
+  have_X_prev2_ = false;
   have_X_before_ = false;
-  s_of_X_ = s_of_X_prev_ = 0;
+  s_of_X_ = s_of_X_prev_ = s_of_X_prev2_ = 0;
   c_filtered_.setZero();
   have_c_ = false;
   w_ref_prev_.setZero();
@@ -72,6 +73,7 @@ void RhLqr::Finish(const StateVector& x, const InputVector& u) {
 InputVector RhLqr::Hold(const StateVector& x, uint32_t events) {
   const InputVector u = u_prev_;
   have_X_prev_ = false;  // no X this sample: no extrapolation across it
+  have_X_prev2_ = false;
   if (!any_regular_) events |= kEventStartup;
   last_.events |= events;
   last_.u_unsaturated = u;
@@ -162,8 +164,13 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
     // only a starting point: the solver converges to the same stabilising X
     // or falls back to the Schur method.
     const bool extrapolate = have_X_ && have_X_prev_ && s == s_of_X_ && s == s_of_X_prev_;
+    const bool quadratic = extrapolate && have_X_prev2_ && s == s_of_X_prev2_;
     X_last_ = in_.X;
-    if (extrapolate) X0_ = 2.0 * in_.X - X_prev_;
+    if (quadratic) {
+      X0_ = 3.0 * (in_.X - X_prev_) + X_prev2_;
+    } else if (extrapolate) {
+      X0_ = 2.0 * in_.X - X_prev_;
+    }
     const auto* res = !have_X_     ? &care_.Solve(in_.A, in_.B, Q_, R)
                       : extrapolate ? &care_.SolveWarm(in_.A, in_.B, Q_, R, X0_)
                                     : &care_.SolveWarm(in_.A, in_.B, Q_, R, in_.X);
@@ -201,6 +208,9 @@ InputVector RhLqr::Step(double t, const StateVector& x, const OutputVector& w_no
       in_.K = res->K;
       u = -in_.K * (x - in_.x_s) + in_.u_s;
     }
+    X_prev2_ = X_prev_;
+    have_X_prev2_ = have_X_prev_;
+    s_of_X_prev2_ = s_of_X_prev_;
     X_prev_ = X_last_;
     have_X_prev_ = have_X_before_;
     s_of_X_prev_ = s_of_X_;

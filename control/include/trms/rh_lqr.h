@@ -161,8 +161,10 @@ class RhLqr : public Controller {
   bool have_X_ = false;       // warm start available (in_.X)
   bool have_X_before_ = false;
   bool have_X_prev_ = false;  // X_prev_ is the X of the sample before in_.X's
-  double s_of_X_ = 0, s_of_X_prev_ = 0;  // the R scale in_.X, X_prev_ were solved with
+  bool have_X_prev2_ = false;  // X_prev2_ is the X of the sample before X_prev_'s
+  double s_of_X_ = 0, s_of_X_prev_ = 0, s_of_X_prev2_ = 0;  // the R scales they were solved with
   StateMatrix X_prev_ = StateMatrix::Zero();
+  StateMatrix X_prev2_ = StateMatrix::Zero();
   StateMatrix X_last_ = StateMatrix::Zero();
   StateMatrix X0_ = StateMatrix::Zero();
   StateVector c_filtered_ = StateVector::Zero();  // low-passed c^ (config c_hat_filter > 0)
