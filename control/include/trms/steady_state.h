@@ -20,7 +20,7 @@
 // - any other A, B (general): an 8x8 PartialPivLU of F_s, rcond its 1-norm
 //   estimate (PartialPivLU::rcond, an upper bound of the exact value within
 //   a small factor).
-// The structured path costs a fifth of the general one (BM_SteadyState*),
+// The structured path costs a third of the general one (BM_SteadyState*),
 // and the controller factorises F at every sample.
 #pragma once
 
