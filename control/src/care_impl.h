@@ -25,6 +25,10 @@ namespace care_detail {
 
 
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+// sqrt(2) and 1/sqrt(2): the elimination solves' coordinates of the
+// off-diagonal entries of a symmetric matrix (SolveLyapunovElimination).
+constexpr double kRoot2 = 1.4142135623730951;
+constexpr double kHalfRoot2 = 0.7071067811865476;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The outcome of one stage: a status and a message in a fixed buffer (the
@@ -316,7 +320,6 @@ bool SolveLyapunovElimination(Ws& ws) {
   // system's condition number is that of the operator itself; Gaussian
   // elimination with partial pivoting. The cost grows as n^6, hence N <= 12.
   constexpr int kS = Ws::kS;
-  constexpr double kRoot2 = 1.4142135623730951;
   auto index = [n](int i, int j) {  // i >= j, column-major lower triangle
     return j * n - j * (j - 1) / 2 + (i - j);
   };
@@ -386,8 +389,6 @@ bool SolveLyapunovSecondOrder(Ws& ws) {
   static_assert(Ws::kS != kDyn && n >= 4, "the second-order solve is for fixed n >= 4");
   constexpr int m = n - 2;
   constexpr int K = 2 * m + m * (m + 1) / 2;
-  constexpr double kRoot2 = 1.4142135623730951;
-  constexpr double kHalfRoot2 = 0.7071067811865476;
   double* a = ws.L.data();  // K x K, column-major, in L's storage
   double* b = ws.rhs.data();
   std::fill(a, a + K * K, 0.0);
