@@ -44,6 +44,44 @@ def without_timing(obj):
     return obj
 
 
+# The fit report's covariance-derived fields. Ceres computes the covariance
+# by SPARSE_QR (SuiteSparseQR on the system BLAS), and its rounding depends on
+# the process's history: measured, trms.identify called five times in one
+# process on train_multisine.csv gave two distinct covariances, up to 4.4e-12
+# apart (relative, at near-zero correlations), standard errors up to 3.4e-15,
+# while the CLI (a fresh process every run) gave one. The estimates and every
+# other field are bitwise equal, so only these fields get a tolerance.
+COVARIANCE_KEYS = {"covariance", "correlation"}
+STD_ERROR_KEYS = {"std_error", "ci95"}
+
+
+def _same(a, b, path, scale_tol):
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            if k in COVARIANCE_KEYS:
+                _same(a[k], b[k], f"{path}.{k}", 1e-10)
+            elif k in STD_ERROR_KEYS:
+                _same(a[k], b[k], f"{path}.{k}", 1e-13)
+            else:
+                _same(a[k], b[k], f"{path}.{k}", scale_tol)
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{path}[{i}]", scale_tol)
+    elif scale_tol and isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= scale_tol * max(abs(a), abs(b), 1e-300), (path, a, b)
+    else:
+        assert a == b, (path, a, b)
+
+
+def assert_same_fit_report(py, cli):
+    """py == cli without the timing fields; the covariance, the correlation
+    (1e-10 relative to their entry) and the standard errors and intervals
+    (1e-13) within the covariance's rounding, every other field exactly."""
+    _same(without_timing(py), without_timing(cli), "report", 0.0)
+
+
 def load_json(path):
     with open(path) as f:
         return json.load(f)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import trms
-from conftest import cli_error, data, load_json, run_cli, without_timing
+from conftest import assert_same_fit_report, cli_error, data, load_json, run_cli, without_timing
 
 
 def test_validate_dict_equals_the_cli_report(tmp_path, table1, default_controller):
@@ -49,13 +49,13 @@ def test_identify_result_equals_the_cli_report(tmp_path, table1):
     assert p.returncode == 0
     cli = load_json(tmp_path / "report.json")
     r = trms.identify(logs, table1, validate=held_out)
-    assert without_timing(r.report) == without_timing(cli)
+    assert_same_fit_report(r.report, cli)
     assert r.ok and r.exit_code == 0 and r.report["status"] == "ok"
     fitted = trms.load_params(tmp_path / "fit.yaml")
     assert r.estimates == fitted
     for name, entry in cli["parameters"].items():
         assert r.estimates[name] == entry["estimate"]
-        assert r.std_errors[name] == entry["std_error"]
+        assert r.std_errors[name] == pytest.approx(entry["std_error"], rel=1e-13)
     assert r.std_errors["a1"] > 0 and r.std_errors["lm"] == 0  # free / held
     assert "a1" in r.summary
 
@@ -71,7 +71,7 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
     cli = load_json(tmp_path / "report.json")
     r = trms.identify(log, table1, free=["a1", "b1", "b2", "kfv", "Bv"], max_iterations=30)
     assert not r.ok and r.exit_code == 1 and r.report["status"] == "failed"
-    assert without_timing(r.report) == without_timing(cli)
+    assert_same_fit_report(r.report, cli)
     assert r.message == cli["message"] and "--segment" in r.message
 
 
@@ -139,7 +139,7 @@ def test_identify_quantization_and_prediction_options(tmp_path, table1):
     cli = load_json(tmp_path / "report.json")
     r = trms.identify(log, table1, quantization={"alpha_v": 0.00307, "alpha_h": 0.00307},
                       prediction_horizon=0.5, residual_lags=10, max_iterations=3)
-    assert without_timing(r.report) == without_timing(cli)
+    assert_same_fit_report(r.report, cli)
 
 
 def test_unknown_and_mistyped_options(table1, default_controller):
