@@ -413,8 +413,25 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   o.init = InitKind::kAuto;
   const IdentifyResult r = Identify(train, {}, truth, ParameterSpec::Default(), o);
   ASSERT_TRUE(r.ok) << r.message;
-  EXPECT_GT(r.fit.solver.recentring_iterations, 0);
-  EXPECT_LT(r.fit.solver.recentring_iterations, r.fit.solver.iterations);
+  // r.fit.start is the computed start; far: a free constant ended outside
+  // [1/2, 2] x it. With the 8 s logs the weakly pinned group starts far from
+  // its estimate, so the repeat runs; the sanitizer build's 4 s logs may
+  // start it close enough (measured in session 11's clang build), and then
+  // the fit must not be repeated.
+  std::string far_names;
+  for (int i : r.fit.free) {
+    const double s = std::abs(r.fit.start[i]), e = std::abs(r.fit.estimate[i]);
+    if (s > 0 && !(e >= 0.5 * s && e <= 2 * s)) far_names += std::string(" ") + ParameterTable()[i].name;
+  }
+#ifndef TRMS_SANITIZED_TESTS
+  EXPECT_FALSE(far_names.empty()) << "the computed start is within [1/2, 2] x every estimate";
+#endif
+  if (!far_names.empty()) {
+    EXPECT_GT(r.fit.solver.recentring_iterations, 0) << "far from the start:" << far_names;
+    EXPECT_LT(r.fit.solver.recentring_iterations, r.fit.solver.iterations);
+  } else {
+    EXPECT_EQ(r.fit.solver.recentring_iterations, 0);
+  }
   Parameters far_start = truth;
   far_start[kBv] *= 3;
   o.init = InitKind::kParams;
