@@ -177,6 +177,15 @@ const char* FitStatusName(FitStatus s) {
   return "?";
 }
 
+const char* RecentringName(Recentring r) {
+  switch (r) {
+    case Recentring::kNone: return "none";
+    case Recentring::kRepeated: return "repeated";
+    case Recentring::kRepeatFailed: return "repeat_failed";
+  }
+  return "?";
+}
+
 bool FitOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;

@@ -103,14 +103,24 @@ bool FarFromStart(const FitResult& fit) {
 // so that the analysis and the covariance are in the estimate's units. The
 // repeat starts at the optimum and takes a few iterations; the result counts
 // both fits' iterations and time, the first one's initial cost and
-// termination. Keeps the first fit if the repeat does not converge.
+// termination. Keeps the first fit, with a warning, if the repeat does not
+// converge.
 FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& first,
                           const ParameterSpec& spec, const FitOptions& options) {
   FitOptions o = options;
   o.speed_scale_start = ScaleStart(first, options);
   FitResult again = FitParameters(logs, first.estimate, spec, o);
-  if (!again.ok()) return first;
+  if (!again.ok()) {
+    FitResult kept = first;
+    kept.solver.recentring = Recentring::kRepeatFailed;
+    kept.warnings.push_back(
+        "the fit ended far from the --init auto start, and its repeat from the estimate ended " +
+        std::string(FitStatusName(again.status)) +
+        ": the relative errors and near-null directions are in units of the start");
+    return kept;
+  }
   again.start = first.start;
+  again.solver.recentring = Recentring::kRepeated;
   again.solver.recentring_iterations = again.solver.iterations;
   again.solver.iterations += first.solver.iterations;
   again.solver.seconds += first.solver.seconds;

@@ -436,6 +436,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                  {"analysis_seconds", Num(fit.solver.analysis_seconds)},
                  {"covariance_seconds", Num(fit.solver.covariance_seconds)},
                  {"initial_cost", Num(fit.solver.initial_cost)},
+                 {"recentring", RecentringName(fit.solver.recentring)},
                  {"recentring_iterations", fit.solver.recentring_iterations},
                  {"final_cost", Num(fit.solver.final_cost)},
                  {"rounds", rounds},
@@ -513,9 +514,11 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
       << " iterations (" << Fmt("%.2f", fit.solver.seconds) << " s), cost "
       << Fmt("%.6g", fit.solver.initial_cost) << " -> " << Fmt("%.6g", fit.solver.final_cost);
   if (r.rounds.size() > 1) out << ", " << r.rounds.size() << " rounds (--auto-fix)";
-  if (fit.solver.recentring_iterations > 0) {
-    out << "; " << fit.solver.recentring_iterations
-        << " of the iterations repeat the fit from its estimate (far from the start) for the analysis";
+  if (fit.solver.recentring == Recentring::kRepeated) {
+    out << "; repeated from its estimate (far from the start) for the analysis, "
+        << fit.solver.recentring_iterations << " of the iterations";
+  } else if (fit.solver.recentring == Recentring::kRepeatFailed) {
+    out << "; its repeat from the estimate (far from the start) did not converge";
   }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   out << "\n";

@@ -149,6 +149,8 @@ TEST_F(IdentifyCli, TinyLogWritesFitReportAndPlots) {
   const auto& solver = j.at("solver");
   EXPECT_GT(solver.at("iterations").get<int>(), 0);
   EXPECT_EQ(solver.at("termination"), "CONVERGENCE");
+  EXPECT_EQ(solver.at("recentring"), "none");  // a --init params start is kept
+  EXPECT_EQ(solver.at("recentring_iterations"), 0);
   for (const char* key : {"seconds", "initial_cost", "final_cost"}) {
     EXPECT_TRUE(solver.at(key).is_number()) << key;
   }

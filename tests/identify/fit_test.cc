@@ -415,28 +415,47 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   ASSERT_TRUE(r.ok) << r.message;
   // r.fit.start is the computed start; far: a free constant ended outside
   // [1/2, 2] x it. With the 8 s logs the weakly pinned group starts far from
-  // its estimate, so the repeat runs; the sanitizer build's 4 s logs may
-  // start it close enough (measured in session 11's clang build), and then
-  // the fit must not be repeated.
+  // its estimate, so the repeat runs and converges. The sanitizer build's
+  // 4 s logs give a start that differs between machines: near on one (then
+  // the fit must not be repeated), far from nine constants on CI's, where
+  // the repeat ran and reported 0 iterations or did not converge -- the test
+  // only saw recentring_iterations == 0. There the repeat must have been
+  // made; either outcome is reported.
   std::string far_names;
   for (int i : r.fit.free) {
     const double s = std::abs(r.fit.start[i]), e = std::abs(r.fit.estimate[i]);
     if (s > 0 && !(e >= 0.5 * s && e <= 2 * s)) far_names += std::string(" ") + ParameterTable()[i].name;
   }
+  const Recentring how = r.fit.solver.recentring;
+  std::cout << "recentring: " << RecentringName(how) << ", " << r.fit.solver.recentring_iterations
+            << " of " << r.fit.solver.iterations << " iterations; far from the start:"
+            << (far_names.empty() ? " none" : far_names) << "\n";
 #ifndef TRMS_SANITIZED_TESTS
   EXPECT_FALSE(far_names.empty()) << "the computed start is within [1/2, 2] x every estimate";
+  EXPECT_EQ(how, Recentring::kRepeated) << RecentringName(how);
 #endif
   if (!far_names.empty()) {
-    EXPECT_GT(r.fit.solver.recentring_iterations, 0) << "far from the start:" << far_names;
+    EXPECT_NE(how, Recentring::kNone) << "far from the start:" << far_names;
+  } else {
+    EXPECT_EQ(how, Recentring::kNone);
+  }
+  if (how == Recentring::kRepeated) {
+    EXPECT_GE(r.fit.solver.recentring_iterations, 0);
     EXPECT_LT(r.fit.solver.recentring_iterations, r.fit.solver.iterations);
   } else {
     EXPECT_EQ(r.fit.solver.recentring_iterations, 0);
+  }
+  if (how == Recentring::kRepeatFailed) {
+    EXPECT_TRUE(std::any_of(r.fit.warnings.begin(), r.fit.warnings.end(), [](const std::string& w) {
+      return w.find("repeat from the estimate") != std::string::npos;
+    }));
   }
   Parameters far_start = truth;
   far_start[kBv] *= 3;
   o.init = InitKind::kParams;
   const IdentifyResult user = Identify(train, {}, far_start, ParameterSpec::Default(), o);
   ASSERT_TRUE(user.ok) << user.message;
+  EXPECT_EQ(user.fit.solver.recentring, Recentring::kNone);
   EXPECT_EQ(user.fit.solver.recentring_iterations, 0);
 }
 

@@ -248,6 +248,14 @@ struct CovarianceInfo {
   std::string message;
 };
 
+// The repeat of a fit from its estimate (identify.cc RefitAtEstimate).
+enum class Recentring {
+  kNone,          // not due: the fit ended near its start, or the user gave the start
+  kRepeated,      // repeated; the analysis is in units of the estimate
+  kRepeatFailed,  // the repeat did not converge; the first fit is kept
+};
+const char* RecentringName(Recentring r);  // "none", "repeated", "repeat_failed"
+
 struct SolverInfo {
   int iterations = 0;
   std::string termination;  // Ceres' termination type
@@ -257,8 +265,11 @@ struct SolverInfo {
   double covariance_seconds = 0;  // ceres::Covariance [s]
   double initial_cost = 0;
   double final_cost = 0;
-  // Of `iterations`, those of the repeat from the estimate (identify.h:
-  // a fit that ended far from its start is repeated there); 0 if none.
+  // Whether the fit was repeated from its estimate (identify.h: under
+  // --init auto a fit that ended far from its start is repeated there).
+  Recentring recentring = Recentring::kNone;
+  // Of `iterations`, those of the repeat (0 if none, and when the repeat
+  // started at the optimum and stopped at once).
   int recentring_iterations = 0;
   int num_residuals = 0;
   int num_parameter_blocks = 0;
