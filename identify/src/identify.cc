@@ -101,7 +101,7 @@ bool FarFromStart(const FitResult& fit) {
 
 // Repeats a converged fit from its own estimate (and fitted speed scales),
 // so that the analysis and the covariance are in the estimate's units. The
-// repeat starts at the optimum and takes a few iterations; the result counts
+// repeat starts at the optimum (it may still creep along a weak direction); the result counts
 // both fits' iterations and time, the first one's initial cost and
 // termination. Keeps the first fit, with a warning, if the repeat does not
 // converge.
