@@ -33,29 +33,19 @@ if(TRMS_BUILD_TESTS)
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR} PROPERTIES TIMEOUT ${_timeout})
     endif()
   endforeach()
-  # The small fixed-size CARE solvers only the tests use (care_instances.cc)
-  # are instantiated from the library's private implementation header.
-  # Their cold stages compile in units of their own (care_instances.h).
-  target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances.cc
-    ${CMAKE_CURRENT_SOURCE_DIR}/control/care_instances_2x1.cc)
-  foreach(_stage schur_1x1 eigen_1x1 schur_2x1 eigen_2x1)
-    target_sources(trms_control_tests PRIVATE
-      ${CMAKE_CURRENT_SOURCE_DIR}/control/care_stages_${_stage}.cc)
-  endforeach()
   # The CARE tests' helpers (care_test_util.h), shared by the four CARE units.
   target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_test_util.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
   target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
   # Unity units of a few files each (trms_unity, cmake/TrmsPch.cmake). Units
-  # of their own: the CARE instantiations and the heaviest CARE and RH-LQR
-  # tests (each 15-36 s and 1-1.6 GB alone), and the heap counter (it
-  # replaces malloc for the whole binary).
+  # of their own: the heaviest CARE and RH-LQR tests (each 15-36 s and
+  # 1-1.6 GB alone), and the heap counter (it replaces malloc for the whole
+  # binary).
   trms_unity(trms_cli_tests 7)
   trms_unity(trms_identify_tests 7)
   set(_d ${CMAKE_CURRENT_SOURCE_DIR}/control)
-  file(GLOB _care_units ${_d}/care_instances*.cc ${_d}/care_stages_*.cc)
-  trms_unity(trms_control_tests 5 SKIP ${_care_units} ${_d}/care_lyapunov_test.cc
-    ${_d}/care_lyapunov_second_order_test.cc ${_d}/care_lyapunov_small_test.cc
+  trms_unity(trms_control_tests 5 SKIP ${_d}/care_lyapunov_test.cc
+    ${_d}/care_lyapunov_second_order_test.cc
     ${_d}/care_test.cc ${_d}/care_test_util.cc ${_d}/rh_lqr_test.cc ${_d}/heap_counter_test.cc)
   # The MAT-log tests write their .mat files with matio (mat_log_test.cc).
   target_link_libraries(trms_identify_tests PRIVATE PkgConfig::MATIO)

@@ -992,4 +992,10 @@ const typename FixedCareSolver<N, M>::Result& FixedCareSolver<N, M>::Run(const M
   return result_;
 }
 
+// The controller's solver is instantiated once, in care_fixed.cc. A unit that
+// includes this header for the kernels (the tests, the benchmarks) links to
+// that instantiation instead of compiling the solver again: in a unity unit
+// with the CARE tests it did, and the unit took 100 s and 2.9 GB.
+extern template class FixedCareSolver<6, 2>;
+
 }  // namespace trms

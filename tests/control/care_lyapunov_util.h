@@ -1,5 +1,4 @@
-// Helpers of the Lyapunov tests (care_lyapunov_test.cc,
-// care_lyapunov_small_test.cc): random matrices, and both fixed-size solves
+// Helpers of the Lyapunov tests (care_lyapunov_test.cc): random matrices, and both fixed-size solves
 // of Ac' X + X Ac = -W compared.
 #pragma once
 

@@ -1,5 +1,6 @@
 // Every failure status of the CARE solver (trms/care.h), dynamic and fixed
-// size.
+// size (the fixed one on the small cases embedded in 6-state, 2-input
+// problems: care_test_util.h Embed).
 #include <cmath>
 #include <limits>
 #include <string>
@@ -9,11 +10,15 @@
 
 #include "trms/care.h"
 
+#include "care_test_util.h"
+
 namespace trms {
 namespace care_status_test {
 namespace {
 
 using Eigen::MatrixXd;
+using testing::Embed;
+using testing::Embedded;
 
 // ---------------------------------------------------------------------------
 // Failure statuses.
@@ -64,10 +69,12 @@ TEST(CareStatusTest, NonFiniteInput) {
       const CareResult r = SolveCare(s.A, s.B, s.Q, s.R);
       ExpectStatus(r, CareStatus::kNonFiniteInput, what);
       EXPECT_NE(r.message.find(what), std::string::npos) << r.message;
-      FixedCareSolver<2, 1> fixed;
-      EXPECT_EQ(fixed.Solve(s.A, s.B, s.Q, s.R).status, CareStatus::kNonFiniteInput);
-      EXPECT_EQ(fixed.SolveWarm(s.A, s.B, s.Q, s.R, Eigen::Matrix2d::Identity()).status,
-                CareStatus::kNonFiniteInput);
+      const Embedded e = Embed(s.A, s.B, s.Q, s.R);
+      FixedCareSolver<6, 2> fixed;
+      EXPECT_EQ(fixed.Solve(e.A, e.B, e.Q, e.R).status, CareStatus::kNonFiniteInput) << what;
+      EXPECT_EQ(fixed.SolveWarm(e.A, e.B, e.Q, e.R, StateMatrix::Identity()).status,
+                CareStatus::kNonFiniteInput)
+          << what;
     }
   }
 }
@@ -84,9 +91,10 @@ TEST(CareStatusTest, RNotPositiveDefinite) {
   const CareResult r = SolveCare(s.A, B2, s.Q, R2);
   ExpectStatus(r, CareStatus::kRNotPositiveDefinite, "R not symmetric");
   EXPECT_NE(r.message.find("symmetric"), std::string::npos);
-  FixedCareSolver<2, 1> fixed;
-  EXPECT_EQ(fixed.Solve(s.A, s.B, s.Q, -s.R).status, CareStatus::kRNotPositiveDefinite);
-  EXPECT_EQ(fixed.SolveWarm(s.A, s.B, s.Q, -s.R, Eigen::Matrix2d::Identity()).status,
+  const Embedded e = Embed(s.A, s.B, s.Q, -s.R);
+  FixedCareSolver<6, 2> fixed;
+  EXPECT_EQ(fixed.Solve(e.A, e.B, e.Q, e.R).status, CareStatus::kRNotPositiveDefinite);
+  EXPECT_EQ(fixed.SolveWarm(e.A, e.B, e.Q, e.R, StateMatrix::Identity()).status,
             CareStatus::kRNotPositiveDefinite);
 }
 
@@ -102,11 +110,12 @@ TEST(CareStatusTest, QNotSymmetricPsd) {
   ExpectStatus(SolveCare(s.A, s.B, Q, s.R), CareStatus::kQNotSymmetricPsd, "Q not symmetric");
   Q << 1, 1, 1, 1;  // PSD, singular: fine
   ExpectStatus(SolveCare(s.A, s.B, Q, s.R), CareStatus::kSuccess, "Q = [1 1; 1 1]");
-  FixedCareSolver<2, 1> fixed;
-  EXPECT_EQ(fixed.Solve(s.A, s.B, -s.Q, s.R).status, CareStatus::kQNotSymmetricPsd);
+  const Embedded bad = Embed(s.A, s.B, -s.Q, s.R), good = Embed(s.A, s.B, s.Q, s.R);
+  FixedCareSolver<6, 2> fixed;
+  EXPECT_EQ(fixed.Solve(bad.A, bad.B, bad.Q, bad.R).status, CareStatus::kQNotSymmetricPsd);
   // The fixed solver caches the PSD check of the last Q: a new Q is checked again.
-  EXPECT_EQ(fixed.Solve(s.A, s.B, s.Q, s.R).status, CareStatus::kSuccess);
-  EXPECT_EQ(fixed.Solve(s.A, s.B, -s.Q, s.R).status, CareStatus::kQNotSymmetricPsd);
+  EXPECT_EQ(fixed.Solve(good.A, good.B, good.Q, good.R).status, CareStatus::kSuccess);
+  EXPECT_EQ(fixed.Solve(bad.A, bad.B, bad.Q, bad.R).status, CareStatus::kQNotSymmetricPsd);
 }
 
 TEST(CareStatusTest, NotStabilizable) {
@@ -118,10 +127,11 @@ TEST(CareStatusTest, NotStabilizable) {
   const CareResult r = SolveCare(A, B, Q, R);
   ExpectStatus(r, CareStatus::kNotStabilizable, "uncontrollable lambda = 1");
   EXPECT_NE(r.message.find("lambda = 1"), std::string::npos) << r.message;
-  FixedCareSolver<2, 1> fixed;
-  EXPECT_EQ(fixed.Solve(A, B, Q, R).status, CareStatus::kNotStabilizable)
+  const Embedded e = Embed(A, B, Q, R);
+  FixedCareSolver<6, 2> fixed;
+  EXPECT_EQ(fixed.Solve(e.A, e.B, e.Q, e.R).status, CareStatus::kNotStabilizable)
       << fixed.result().message;
-  EXPECT_EQ(fixed.SolveWarm(A, B, Q, R, Eigen::Matrix2d::Identity()).status,
+  EXPECT_EQ(fixed.SolveWarm(e.A, e.B, e.Q, e.R, StateMatrix::Identity()).status,
             CareStatus::kNotStabilizable);
   // The same, hidden by a rotation of the state.
   Eigen::Matrix2d T;
@@ -152,12 +162,13 @@ TEST(CareStatusTest, NoStabilizingSolution) {
   // Integrator with q = 0: Hamiltonian eigenvalues 0, 0.
   const MatrixXd z = MatrixXd::Zero(1, 1), one = MatrixXd::Identity(1, 1);
   ExpectStatus(SolveCare(z, one, z, one), CareStatus::kNoStabilizingSolution, "integrator, q = 0");
-  FixedCareSolver<2, 1> fixed;
-  EXPECT_EQ(fixed.Solve(A, B, Q, R).status, CareStatus::kNoStabilizingSolution)
+  const Embedded e = Embed(A, B, Q, R);
+  FixedCareSolver<6, 2> fixed;
+  EXPECT_EQ(fixed.Solve(e.A, e.B, e.Q, e.R).status, CareStatus::kNoStabilizingSolution)
       << fixed.result().message;
-  EXPECT_EQ(fixed.SolveWarm(A, B, Q, R, Eigen::Matrix2d::Identity()).status,
+  EXPECT_EQ(fixed.SolveWarm(e.A, e.B, e.Q, e.R, StateMatrix::Identity()).status,
             CareStatus::kNoStabilizingSolution);
-  EXPECT_EQ(fixed.result().X, Eigen::Matrix2d::Zero());
+  EXPECT_EQ(fixed.result().X, StateMatrix::Zero());
 }
 
 TEST(CareStatusTest, NumericalFailureWhenTheResidualIsAboveTheBound) {

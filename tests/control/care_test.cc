@@ -19,6 +19,8 @@ namespace care_test {
 namespace {
 
 using Eigen::MatrixXd;
+using testing::Embed;
+using testing::Embedded;
 using testing::ExpectStabilising;
 using testing::kTargetResidual;
 using testing::MaxAbsResidual;
@@ -51,10 +53,14 @@ TEST(Care, ScalarMatchesClosedForm) {
                 1e-12 * std::sqrt(c[0] * c[0] + c[1] * c[1] * c[2] / c[3]));
     EXPECT_LE(r.residual, kTargetResidual);
 
-    FixedCareSolver<1, 1> fixed;
-    const auto& f = fixed.Solve(A, B, Q, R);
+    // The fixed-size solver, on the case embedded in a 6-state, 2-input problem.
+    const Embedded e = Embed(A, B, Q, R);
+    FixedCareSolver<6, 2> fixed;
+    const auto& f = fixed.Solve(e.A, e.B, e.Q, e.R);
     ASSERT_EQ(f.status, CareStatus::kSuccess) << f.message;
-    EXPECT_NEAR(f.X(0, 0), x, 1e-13 * std::abs(x));
+    EXPECT_NEAR(f.X(0, 0), x, 1e-13 * std::abs(x)) << "a=" << c[0] << " b=" << c[1];
+    EXPECT_LE((f.X.bottomRightCorner(5, 5) - e.Xo).norm(), 1e-13 * e.Xo.norm());
+    EXPECT_LE(f.X.bottomLeftCorner(5, 1).norm(), 1e-13 * f.X.norm());
   }
 }
 
@@ -66,8 +72,10 @@ TEST(Care, StableScalarWithoutStateWeightHasZeroSolution) {
   const CareResult r = SolveCare(A, B, Q, R);
   ASSERT_NO_FATAL_FAILURE(ExpectStabilising(r, A, B));
   EXPECT_NEAR(r.X(0, 0), 0.0, 1e-15);
-  FixedCareSolver<1, 1> fixed;  // X = 0 defeats the Cholesky certificate: eigenvalue check
-  const auto& f = fixed.Solve(A, B, Q, R);
+  // A singular X defeats the Cholesky certificate: the eigenvalue check decides.
+  const Embedded e = Embed(A, B, Q, R);
+  FixedCareSolver<6, 2> fixed;
+  const auto& f = fixed.Solve(e.A, e.B, e.Q, e.R);
   ASSERT_EQ(f.status, CareStatus::kSuccess) << f.message;
   EXPECT_NEAR(f.X(0, 0), 0.0, 1e-15);
 }
@@ -92,14 +100,15 @@ TEST(Care, DoubleIntegratorMatchesClosedForm) {
     EXPECT_LE((r.K - R.inverse() * B.transpose() * X).norm(), 1e-12 * r.K.norm());
     EXPECT_LE(r.residual, kTargetResidual);
 
-    FixedCareSolver<2, 1> fixed;
-    const auto& f = fixed.Solve(A, B, Q, R);
+    const Embedded e = Embed(A, B, Q, R);
+    FixedCareSolver<6, 2> fixed;
+    const auto& f = fixed.Solve(e.A, e.B, e.Q, e.R);
     ASSERT_EQ(f.status, CareStatus::kSuccess) << f.message;
-    EXPECT_LE((f.X - X).norm(), 1e-13 * X.norm());
-    const auto& g = fixed.SolveWarm(A, B, Q, R, 1.01 * X);
+    EXPECT_LE((f.X.topLeftCorner(2, 2) - X).norm(), 1e-13 * X.norm());
+    const auto& g = fixed.SolveWarm(e.A, e.B, e.Q, e.R, e.WithOtherBlock(1.01 * X));
     ASSERT_EQ(g.status, CareStatus::kSuccess) << g.message;
     EXPECT_TRUE(g.used_warm_start);
-    EXPECT_LE((g.X - X).norm(), 1e-13 * X.norm());
+    EXPECT_LE((g.X.topLeftCorner(2, 2) - X).norm(), 1e-13 * X.norm());
   }
 }
 

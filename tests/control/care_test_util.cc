@@ -57,4 +57,39 @@ TrmsProblem TrmsAt(const StateVector& x, const InputVector& u) {
   return t;
 }
 
+Embedded Embed(const MatrixXd& A1, const MatrixXd& B1, const MatrixXd& Q1, const MatrixXd& R1) {
+  const int n1 = static_cast<int>(A1.rows()), no = 6 - n1;
+  EXPECT_TRUE(n1 >= 1 && n1 <= 5 && A1.cols() == n1 && B1.rows() == n1 && B1.cols() == 1 &&
+              Q1.rows() == n1 && Q1.cols() == n1 && R1.size() == 1);
+  Embedded e;
+  e.n1 = n1;
+  MatrixXd Ao = MatrixXd::Zero(no, no);
+  for (int i = 0; i < no; ++i) Ao(i, i) = -(i + 1.0);
+  const MatrixXd Bo = MatrixXd::Ones(no, 1), Qo = MatrixXd::Identity(no, no);
+  const MatrixXd Ro = MatrixXd::Identity(1, 1);
+  e.A.setZero();
+  e.B.setZero();
+  e.Q.setZero();
+  e.R.setZero();
+  e.A.topLeftCorner(n1, n1) = A1;
+  e.A.bottomRightCorner(no, no) = Ao;
+  e.B.topLeftCorner(n1, 1) = B1;
+  e.B.bottomRightCorner(no, 1) = Bo;
+  e.Q.topLeftCorner(n1, n1) = Q1;
+  e.Q.bottomRightCorner(no, no) = Qo;
+  e.R(0, 0) = R1(0, 0);
+  e.R(1, 1) = 1;
+  const CareResult other = SolveCare(Ao, Bo, Qo, Ro);
+  EXPECT_EQ(other.status, CareStatus::kSuccess) << other.message;
+  e.Xo = other.X;
+  return e;
+}
+
+StateMatrix Embedded::WithOtherBlock(const MatrixXd& X1) const {
+  StateMatrix X = StateMatrix::Zero();
+  X.topLeftCorner(n1, n1) = X1;
+  X.bottomRightCorner(6 - n1, 6 - n1) = Xo;
+  return X;
+}
+
 }  // namespace trms::testing

@@ -49,4 +49,25 @@ struct TrmsProblem {
 
 TrmsProblem TrmsAt(const StateVector& x, const InputVector& u);
 
+// A small problem (n1 <= 5 states, one input) as the first block of a
+// block-diagonal 6-state, 2-input one, for the shipped FixedCareSolver<6, 2>
+// (the fixed-size solver the control loop runs; no other size is compiled).
+// The other block, diag(-1, ..., -(6 - n1)) driven by the second input
+// through ones, with Q = I and R = 1, is stable, controllable and decoupled:
+// X = blkdiag(X1, Xo), K = blkdiag(K1, Ko), and the problem's status is the
+// small one's (a NaN, an indefinite R or Q block, an unreachable unstable
+// mode, Hamiltonian eigenvalues on the axis).
+struct Embedded {
+  StateMatrix A, Q;
+  InputMatrix B;
+  Eigen::Matrix2d R;
+  Eigen::MatrixXd Xo;  // the other block's stabilising solution (SolveCare)
+  int n1 = 0;
+  // blkdiag(X1, Xo): a warm start whose other block is already solved.
+  StateMatrix WithOtherBlock(const Eigen::MatrixXd& X1) const;
+};
+
+Embedded Embed(const Eigen::MatrixXd& A1, const Eigen::MatrixXd& B1, const Eigen::MatrixXd& Q1,
+               const Eigen::MatrixXd& R1);
+
 }  // namespace trms::testing

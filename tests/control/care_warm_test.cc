@@ -146,8 +146,11 @@ TEST(CareWarm, FallsBackWhenX0IsNotStabilising) {
   EXPECT_TRUE(w.fell_back);
   EXPECT_FALSE(w.used_warm_start);
   EXPECT_NEAR(w.X(0, 0), 2.0, 1e-14);
-  FixedCareSolver<1, 1> fixed;
-  const auto& f = fixed.SolveWarm(A, B, Q, R, Eigen::Matrix<double, 1, 1>::Zero());
+  // Embedded in a 6-state, 2-input problem; X0 = 0 also stabilises the other,
+  // stable block, so only the scalar block's Newton limit is rejected.
+  const testing::Embedded e = testing::Embed(A, B, Q, R);
+  FixedCareSolver<6, 2> fixed;
+  const auto& f = fixed.SolveWarm(e.A, e.B, e.Q, e.R, StateMatrix::Zero());
   ASSERT_EQ(f.status, CareStatus::kSuccess) << f.message;
   EXPECT_TRUE(f.fell_back);
   EXPECT_FALSE(f.used_warm_start);

@@ -1,9 +1,0 @@
-// The eigenvalue check and the failure diagnosis of the test-only
-// FixedCareSolver<2, 1> (see care_instances.h).
-#include "care_instances.h"
-
-namespace trms {
-namespace care_detail {
-TRMS_CARE_EIGEN_STAGES(, 2, 1);
-}  // namespace care_detail
-}  // namespace trms
