@@ -7,6 +7,7 @@
 #include <random>
 
 #include "care_impl.h"
+#include "care_test_util.h"
 
 namespace care_positive_definite_test {
 namespace {
@@ -22,7 +23,7 @@ TEST(CarePositiveDefinite, FixedSizeTestAgreesWithEigensLlt) {
     for (int i = 0; i < 36; ++i) F(i) = g(rng);
     // F F' shifted by a multiple of I across the PD boundary.
     Mat6 S = F * F.transpose();
-    const double lambda_min = Eigen::SelfAdjointEigenSolver<Mat6>(S).eigenvalues()(0);
+    const double lambda_min = trms::testing::SymmetricEigenvalues(S)(0);
     S.diagonal().array() -= lambda_min + (trial % 2 ? 1 : -1) * (0.01 + std::abs(g(rng)));
     Eigen::LLT<Mat6> unused;
     const bool fixed = trms::care_detail::PositiveDefinite(S, &unused);

@@ -119,7 +119,7 @@ double ControllabilityCondition(const MatrixXd& A, const MatrixXd& B) {
   const int n = static_cast<int>(A.rows()), m = static_cast<int>(B.cols());
   MatrixXd C(n, n * m), P = B;
   for (int k = 0; k < n; ++k, P = A * P) C.middleCols(k * m, m) = P;
-  const Eigen::VectorXd sv = Eigen::JacobiSVD<MatrixXd>(C).singularValues();
+  const Eigen::VectorXd sv = testing::SingularValues(C);
   return sv(0) / sv(n - 1);
 }
 
@@ -139,7 +139,7 @@ TEST(Care, RandomStabilizableSystemsHaveTinyResidual) {
         ASSERT_NO_FATAL_FAILURE(ExpectStabilising(r, p.A, p.B)) << "n=" << n << " m=" << m;
         EXPECT_LE(r.residual, 1e-12) << "n=" << n << " m=" << m << " trial " << trial;
         // X is PSD (Q PSD, stabilising solution).
-        EXPECT_GE(Eigen::SelfAdjointEigenSolver<MatrixXd>(r.X).eigenvalues()(0),
+        EXPECT_GE(testing::SymmetricEigenvalues(r.X)(0),
                   -1e-12 * r.X.norm());
       }
     }

@@ -1,8 +1,7 @@
 // Helpers shared by the CARE tests (care_test.cc, care_warm_test.cc,
 // care_status_test.cc, carex_test.cc). The tests were one unit of 70 s and
 // 1.3 GB of compile (issue 11); split by topic, each unit instantiates only
-// what it uses, and the helpers below, with Eigen's EigenSolver behind
-// ExpectStabilising, compile once in care_test_util.cc.
+// what it uses, and the helpers below compile once in care_test_util.cc.
 #pragma once
 
 #include <limits>
@@ -27,6 +26,14 @@ double MaxAbsResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 
 // Entries drawn from N(0, 1), column by column.
 Eigen::MatrixXd RandomMatrix(std::mt19937_64& rng, int rows, int cols);
+
+// The tests' independent spectra, from LAPACK (compiled once here: Eigen's
+// EigenSolver, SelfAdjointEigenSolver and JacobiSVD cost a CARE test unit
+// 5-10 s of compile each). Eigenvalues: DGEES (no Schur vectors);
+// ascending symmetric eigenvalues: DSYEV; singular values, descending: DGESVD.
+Eigen::VectorXcd Eigenvalues(const Eigen::MatrixXd& A);
+Eigen::VectorXd SymmetricEigenvalues(const Eigen::MatrixXd& S);
+Eigen::VectorXd SingularValues(const Eigen::MatrixXd& M);
 
 // r succeeded, A - B K is stable (checked here and by r's own eigenvalues)
 // and X is exactly symmetric. Fatal failures: wrap in ASSERT_NO_FATAL_FAILURE.

@@ -60,7 +60,7 @@ TEST(Carex, MeetsSciPyAccuracy) {
     const MatrixXd A = JsonMatrix(c["A"]), B = JsonMatrix(c["B"]);
     const MatrixXd Q = JsonMatrix(c["Q"]), R = JsonMatrix(c["R"]);
     const bool known_fail = c["known_fail"].get<bool>();
-    const Eigen::VectorXd q_eig = Eigen::SelfAdjointEigenSolver<MatrixXd>(Q).eigenvalues();
+    const Eigen::VectorXd q_eig = testing::SymmetricEigenvalues(Q);
     const bool q_indefinite = q_eig(0) < -1e-11 * q_eig.cwiseAbs().maxCoeff();
     const auto t0 = std::chrono::steady_clock::now();
     const CareResult r = SolveCare(A, B, Q, R, scipy_like);

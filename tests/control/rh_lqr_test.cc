@@ -3,10 +3,10 @@
 
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
+#include "care_test_util.h"
 #include "heap_counter.h"
 #include "test_util.h"
 #include "trms/closed_loop.h"
@@ -423,7 +423,7 @@ TEST(LqrHover, DesignAtHover) {
   EXPECT_LE(CareResidual(lin.A, lin.B, cfg.Q, cfg.R, X), 1e-12);
   const Eigen::Matrix<double, 2, 6> K = cfg.R.inverse() * lin.B.transpose() * X;
   EXPECT_LE((c.gain() - K).cwiseAbs().maxCoeff(), 1e-8 * K.cwiseAbs().maxCoeff());
-  const Eigen::VectorXcd eig = (lin.A - lin.B * c.gain()).eigenvalues();
+  const Eigen::VectorXcd eig = testing::Eigenvalues(lin.A - lin.B * c.gain());
   for (int i = 0; i < eig.size(); ++i) EXPECT_LT(eig(i).real(), 0);
   // At hover with w = 0: u is the hover input.
   const InputVector u = c.Step(0, hover.x, OutputVector::Zero(), OutputVector::Zero());
