@@ -44,4 +44,8 @@ void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m
              const int* ldc, double* scale, int* info, std::size_t trana_len,
              std::size_t tranb_len);
 
+// Eigenvalues (JOBZ = 'N') of a symmetric matrix, ascending.
+void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w,
+            double* work, const int* lwork, int* info, std::size_t jobz_len, std::size_t uplo_len);
+
 }  // extern "C"

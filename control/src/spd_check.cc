@@ -2,13 +2,35 @@
 // unchanged.
 #include "spd_check.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
+#include <limits>
 
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "lapack.h"
 #include "trms/io.h"
 #include "trms/model.h"
 
 namespace trms::control_detail {
+
+namespace {
+
+// The smallest eigenvalue of the symmetric M (its lower triangle), by LAPACK's
+// DSYEV: Eigen's SelfAdjointEigenSolver, instantiated for each size, took this
+// unit 9.6 s to compile. A configuration check, once per load.
+double SmallestEigenvalue(const Eigen::MatrixXd& M) {
+  const int n = static_cast<int>(M.rows());
+  Eigen::MatrixXd a = M;
+  Eigen::VectorXd w(n);
+  const int lwork = 3 * n;
+  std::vector<double> work(lwork);
+  int info = 0;
+  dsyev_("N", "L", &n, a.data(), &n, w.data(), work.data(), &lwork, &info, 1, 1);
+  return info == 0 ? w(0) : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
 
 template <int N>
 bool IsSpd(const Eigen::Matrix<double, N, N>& M, std::string* why) {
@@ -17,8 +39,7 @@ bool IsSpd(const Eigen::Matrix<double, N, N>& M, std::string* why) {
     if (why) *why = "not symmetric";
     return false;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(M);
-  const double lmin = eig.eigenvalues().minCoeff();
+  const double lmin = SmallestEigenvalue(M);
   if (!(lmin > 0) || Eigen::LLT<Eigen::Matrix<double, N, N>>(M).info() != Eigen::Success) {
     if (why) *why = "not positive definite (smallest eigenvalue " + FormatDouble(lmin) + ")";
     return false;

@@ -1,8 +1,7 @@
 // The symmetric-positive-definite check of the controller's weights Q and R
-// (controller_config.cc). Eigen's SelfAdjointEigenSolver, instantiated once
-// per size, is the heavy part of compiling it; in a unit of its own
-// (spd_check.cc, explicit instantiations for kNx and kNu) edits to the
-// configuration loader do not recompile it. Not installed.
+// (controller_config.cc), in a unit of its own (spd_check.cc, explicit
+// instantiations for kNx and kNu; the smallest eigenvalue from LAPACK).
+// Not installed.
 #pragma once
 
 #include <string>

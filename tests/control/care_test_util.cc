@@ -9,10 +9,7 @@
 #include "lapack.h"
 
 extern "C" {
-// Not used by trms_control (lapack.h): the tests' own spectra.
-void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda,
-            double* w, double* work, const int* lwork, int* info, std::size_t jobz_len,
-            std::size_t uplo_len);
+// Not used by trms_control (lapack.h): the tests' own singular values.
 void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a,
              const int* lda, double* s, double* u, const int* ldu, double* vt, const int* ldvt,
              double* work, const int* lwork, int* info, std::size_t jobu_len,
