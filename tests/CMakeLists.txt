@@ -33,10 +33,14 @@ if(TRMS_BUILD_TESTS)
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR} PROPERTIES TIMEOUT ${_timeout})
     endif()
   endforeach()
+  # The tests' spectra from LAPACK (spectra.h), for the identify and control tests.
+  foreach(unit identify control)
+    target_sources(trms_${unit}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/spectra.cc)
+    target_link_libraries(trms_${unit}_tests PRIVATE LAPACK::LAPACK)
+  endforeach()
   # The CARE tests' helpers (care_test_util.h), shared by the four CARE units.
   target_sources(trms_control_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/control/care_test_util.cc)
   target_include_directories(trms_control_tests PRIVATE ${PROJECT_SOURCE_DIR}/control/src)
-  target_link_libraries(trms_control_tests PRIVATE LAPACK::LAPACK)
   # Unity units of a few files each (trms_unity, cmake/TrmsPch.cmake). Units
   # of their own: the heaviest CARE and RH-LQR tests (each 15-36 s and
   # 1-1.6 GB alone), and the heap counter (it replaces malloc for the whole

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "../spectra.h"
 #include "trms/care.h"
 #include "trms/model.h"
 
@@ -26,14 +27,6 @@ double MaxAbsResidual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B,
 
 // Entries drawn from N(0, 1), column by column.
 Eigen::MatrixXd RandomMatrix(std::mt19937_64& rng, int rows, int cols);
-
-// The tests' independent spectra, from LAPACK (compiled once here: Eigen's
-// EigenSolver, SelfAdjointEigenSolver and JacobiSVD cost a CARE test unit
-// 5-10 s of compile each). Eigenvalues: DGEES (no Schur vectors);
-// ascending symmetric eigenvalues: DSYEV; singular values, descending: DGESVD.
-Eigen::VectorXcd Eigenvalues(const Eigen::MatrixXd& A);
-Eigen::VectorXd SymmetricEigenvalues(const Eigen::MatrixXd& S);
-Eigen::VectorXd SingularValues(const Eigen::MatrixXd& M);
 
 // r succeeded, A - B K is stable (checked here and by r's own eigenvalues)
 // and X is exactly symmetric. Fatal failures: wrap in ASSERT_NO_FATAL_FAILURE.

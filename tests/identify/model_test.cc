@@ -4,8 +4,10 @@
 #include <random>
 
 #include <ceres/jet.h>
-#include <Eigen/Eigenvalues>
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
+
+#include "../spectra.h"
 
 namespace trms {
 namespace model_test {
@@ -59,8 +61,7 @@ TEST(Model, MassMatrixSpdOverPitchRange) {
     const double av = -kPi / 2 + kPi * k / 1000.0;
     const Eigen::Matrix4d M = MassMatrix(av, p);
     EXPECT_EQ((M - M.transpose()).norm(), 0.0);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(M);
-    EXPECT_GT(es.eigenvalues().minCoeff(), 0.0) << "alpha_v = " << av;
+    EXPECT_GT(testing::SymmetricEigenvalues(M)(0), 0.0) << "alpha_v = " << av;
   }
 }
 
@@ -90,7 +91,7 @@ TEST(Model, MassMatrixSolveMatchesCholesky) {
     const Eigen::LLT<Eigen::Matrix4d> llt(M);
     const bool llt_ok = llt.info() == Eigen::Success;
     // Near the boundary the two verdicts may differ by rounding only.
-    const double lambda_min = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(M).eigenvalues()(0);
+    const double lambda_min = testing::SymmetricEigenvalues(M)(0);
     if (std::abs(lambda_min) > 1e-12 * M.norm()) {
       EXPECT_EQ(ok, llt_ok) << "trial " << trial << ": smallest eigenvalue " << lambda_min;
     }

@@ -8,9 +8,10 @@
 #include <map>
 #include <random>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include "../spectra.h"
 #include "closed_loop_log.h"
 #include "test_util.h"
 #include "trms/care.h"
@@ -141,7 +142,7 @@ TEST(ClosedLoop, TheRigIsOpenLoopUnstableAtItsHover) {
   ASSERT_TRUE(eq.converged);
   const Linearization lin = Linearize(p, eq.x, eq.u);
   ASSERT_TRUE(lin.ok);
-  const Eigen::VectorXcd ev = lin.A.eigenvalues();
+  const Eigen::VectorXcd ev = testing::Eigenvalues(lin.A);
   double max_re = -1e9;
   for (int i = 0; i < ev.size(); ++i) max_re = std::max(max_re, ev(i).real());
   EXPECT_GT(max_re, 0.15) << max_re;  // e-folding in < 6.7 s
