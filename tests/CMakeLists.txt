@@ -48,9 +48,7 @@ if(TRMS_BUILD_TESTS)
   trms_unity(trms_cli_tests 7)
   trms_unity(trms_identify_tests 7)
   set(_d ${CMAKE_CURRENT_SOURCE_DIR}/control)
-  trms_unity(trms_control_tests 5 SKIP ${_d}/care_lyapunov_test.cc
-    ${_d}/care_lyapunov_second_order_test.cc
-    ${_d}/care_test.cc ${_d}/care_test_util.cc ${_d}/rh_lqr_test.cc ${_d}/heap_counter_test.cc)
+  trms_unity(trms_control_tests 6 SKIP ${_d}/care_lyapunov_test.cc ${_d}/heap_counter_test.cc)
   # The MAT-log tests write their .mat files with matio (mat_log_test.cc).
   target_link_libraries(trms_identify_tests PRIVATE PkgConfig::MATIO)
   target_link_libraries(trms_cli_tests PRIVATE PkgConfig::MATIO)
