@@ -63,6 +63,62 @@ double Norm1(const Mat& a) {
 }
 
 // ---------------------------------------------------------------------------
+// The cold stages' spectra, by LAPACK on the workspace's buffers (no
+// allocation at fixed sizes): Eigen's EigenSolver, SelfAdjointEigenSolver
+// and complex JacobiSVD, instantiated for both workspaces, took the four
+// stage units 63 s of compile (issue 11's build).
+
+// The eigenvalues of the symmetric S, ascending, into ws.wr (DSYEV on the
+// copy ws.T). False if DSYEV did not converge.
+template <class Ws>
+bool SymmetricEigenvalues(Ws& ws, const typename Ws::MatN& S) {
+  const int n = ws.n;
+  ws.T = S;
+  int info = 0;
+  dsyev_("N", "L", &n, ws.T.data(), &n, ws.wr.data(), ws.work.data(), &ws.lwork, &info, 1, 1);
+  return info == 0;
+}
+
+// The eigenvalues of the square a into ws.wr + i ws.wi (DGEES without Schur
+// vectors on the copy ws.T; complex pairs adjacent, positive imaginary part
+// first). False if the QR iteration did not converge.
+template <class Ws>
+bool GeneralEigenvalues(Ws& ws, const typename Ws::MatN& a) {
+  const int n = ws.n;
+  ws.T = a;
+  int sdim = 0, info = 0, one = 1;
+  double vs_dummy = 0;
+  dgees_("N", "N", nullptr, &n, ws.T.data(), &n, &sdim, ws.wr.data(), ws.wi.data(), &vs_dummy,
+         &one, ws.work.data(), &ws.lwork, ws.bwork.data(), &info, 1, 1);
+  return info == 0;
+}
+
+// The smallest singular value of the complex n x (n + m) matrix
+// [A - lambda I, B], from its real form [[Mr, -Mi], [Mi, Mr]] (2n x 2(n + m),
+// built in ws.H's storage: (2n + m)^2 >= 4n(n + m)), whose singular values
+// are the complex matrix's, each twice (DGESVD, values into ws.alphar).
+// NaN if DGESVD did not converge.
+template <class Ws>
+double PbhSmallestSingularValue(Ws& ws, std::complex<double> lambda) {
+  const int n = ws.n, m = ws.m, rows = 2 * n, cols = 2 * (n + m);
+  Eigen::Map<Eigen::MatrixXd> R(ws.H.data(), rows, cols);
+  R.setZero();
+  for (int half = 0; half < 2; ++half) {
+    auto Mr = R.block(half * n, half * (n + m), n, n + m);
+    Mr.leftCols(n) = ws.A;
+    Mr.leftCols(n).diagonal().array() -= lambda.real();
+    Mr.rightCols(m) = ws.B;
+  }
+  R.block(n, 0, n, n).diagonal().setConstant(-lambda.imag());   // Mi
+  R.block(0, n + m, n, n).diagonal().setConstant(lambda.imag());  // -Mi
+  int info = 0, one = 1;
+  double dummy = 0;
+  dgesvd_("N", "N", &rows, &cols, R.data(), &rows, ws.alphar.data(), &dummy, &one, &dummy, &one,
+          ws.work.data(), &ws.lwork, &info, 1, 1);
+  return info == 0 ? ws.alphar(rows - 1) : kNaN;
+}
+
+// ---------------------------------------------------------------------------
 // Input checks (care.h "Checks"). On success ws.Q and ws.R are symmetrised and
 // ws.r_llt holds the Cholesky factor of R.
 template <class Ws>
@@ -98,12 +154,11 @@ Outcome Validate(Ws& ws, const CareOptions& options) {
   // done once per distinct Q.
   if (ws.q_checked_valid && ws.Q == ws.q_checked) return Outcome();
   if (q_max > 0) {
-    ws.q_eig.compute(ws.Q, Eigen::EigenvaluesOnly);
-    if (ws.q_eig.info() != Eigen::Success) {
+    if (!SymmetricEigenvalues(ws, ws.Q)) {
       return Fail(CareStatus::kNumericalFailure, "the eigenvalues of Q did not converge");
     }
-    const double lambda_min = ws.q_eig.eigenvalues()(0);
-    const double lambda_abs = ws.q_eig.eigenvalues().cwiseAbs().maxCoeff();
+    const double lambda_min = ws.wr(0);
+    const double lambda_abs = ws.wr.head(ws.n).cwiseAbs().maxCoeff();
     // Symmetric eigenvalues are computed to about eps ||Q||_2; the default
     // tolerance (1e-11) leaves room for the rounding of a PSD Q such as C'C.
     if (lambda_min < -options.q_psd_tolerance * lambda_abs) {
@@ -686,12 +741,11 @@ void Refine(Ws& ws, const CareOptions& options) {
 // ws.closed_loop), for when the Lyapunov certificate of Finish does not apply.
 template <class Ws>
 Outcome CheckClosedLoopEigenvalues(Ws& ws) {
-  ws.eig.compute(ws.Ac, /*computeEigenvectors=*/false);
-  if (ws.eig.info() != Eigen::Success) {
+  if (!GeneralEigenvalues(ws, ws.Ac)) {
     return Fail(CareStatus::kNumericalFailure, "the closed-loop eigenvalues did not converge");
   }
-  ws.closed_loop = ws.eig.eigenvalues();
-  const double max_real = ws.closed_loop.real().maxCoeff();
+  for (int i = 0; i < ws.n; ++i) ws.closed_loop(i) = {ws.wr(i), ws.wi(i)};
+  const double max_real = ws.wr.head(ws.n).maxCoeff();
   // Eigenvalues carry an error of about eps ||Ac|| (more when ill
   // conditioned); an uncontrollable mode on the imaginary axis comes out
   // with Re ~ +-1e-16 ||Ac|| and must not pass as stable. (n is left out of
@@ -781,24 +835,17 @@ Outcome Diagnose(Ws& ws, Outcome failure) {
     return failure;
   }
   const int n = ws.n;
-  ws.a_eig.compute(ws.A, /*computeEigenvectors=*/false);
-  if (ws.a_eig.info() != Eigen::Success) return failure;
+  if (!GeneralEigenvalues(ws, ws.A)) return failure;
   const double a_norm = ws.A.norm();
   const double ab_norm = std::sqrt(a_norm * a_norm + ws.B.squaredNorm());
   for (int k = 0; k < n; ++k) {
-    const std::complex<double> lambda = ws.a_eig.eigenvalues()(k);
+    const std::complex<double> lambda(ws.wr(k), ws.wi(k));
     // Stable unless within rounding of the axis: relative to the mode itself
     // (a fast oscillation with a slow decay is stable) plus the absolute
     // error of a computed eigenvalue.
     const double re_tol = 1e-8 * std::abs(lambda) + 100.0 * n * kEps * a_norm;
     if (lambda.real() < -re_tol || lambda.imag() < 0) continue;  // one of each conjugate pair
-    // pbh = [A - lambda I, B]^H, (n + m) x n: its singular values are those
-    // of [A - lambda I, B].
-    ws.pbh.topRows(n) = ws.A.transpose().template cast<std::complex<double>>();
-    ws.pbh.topRows(n).diagonal().array() -= std::conj(lambda);
-    ws.pbh.bottomRows(ws.m) = ws.B.transpose().template cast<std::complex<double>>();
-    const Eigen::JacobiSVD<typename Ws::MatCNNM> svd(ws.pbh);
-    const double sigma_min = svd.singularValues()(n - 1);
+    const double sigma_min = PbhSmallestSingularValue(ws, lambda);
     if (sigma_min <= 1e-8 * ab_norm) {
       return Fail(CareStatus::kNotStabilizable,
                   "(A, B) is not stabilisable: the mode lambda = %.6g%+.6gi is uncontrollable "
@@ -895,11 +942,11 @@ void Workspace<N, M>::Resize(int rows, int inputs) {
     wr.setZero(n);
     wi.setZero(n);
     closed_loop.setZero(n);
-    pbh.setZero(n + m, n);
     // Workspace queries (LWORK = -1) for the blocked LAPACK codes.
     int query = -1, info = 0, sdim = 0, one = 1;
     double opt = 0, dummy = 0;
-    int want = std::max({8 * n2, 6 * n2 + 16, p, 3 * n});
+    // DGGES, DORGQR, DGEES and DSYEV (3n), DGESVD of the 2n x 2(n + m) PBH form.
+    int want = std::max({8 * n2, 6 * n2 + 16, p, 3 * n, 10 * n, 8 * n + 2 * m});
     dgges_("N", "V", "S", &SelectLeftHalfPlane, &n2, Hd.data(), &n2, Jd.data(), &n2, &sdim,
            alphar.data(), alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, &opt, &query,
            bwork.data(), &info, 1, 1, 1);
@@ -923,7 +970,7 @@ void Workspace<N, M>::QueryLapackWorkspace() {
   dgges_("N", "V", "S", &SelectLeftHalfPlane, &n2, Hd.data(), &n2, Jd.data(), &n2, &sdim,
          alphar.data(), alphai.data(), beta.data(), &dummy, &one, Z.data(), &n2, &opt, &query,
          bwork.data(), &info, 1, 1, 1);
-  const int minimum = std::max({8 * n2, 6 * n2 + 16, 2 * n + m, 3 * n});
+  const int minimum = std::max({8 * n2, 6 * n2 + 16, 2 * n + m, 3 * n, 10 * n, 8 * n + 2 * m});
   lwork = minimum;
   if (info == 0) lwork = std::max(minimum, std::min(kWork, static_cast<int>(opt)));
 }

@@ -48,4 +48,10 @@ void dtrsyl_(const char* trana, const char* tranb, const int* isgn, const int* m
 void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w,
             double* work, const int* lwork, int* info, std::size_t jobz_len, std::size_t uplo_len);
 
+// Singular values (JOBU = JOBVT = 'N') of a general m x n matrix, descending.
+void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a,
+             const int* lda, double* s, double* u, const int* ldu, double* vt, const int* ldvt,
+             double* work, const int* lwork, int* info, std::size_t jobu_len,
+             std::size_t jobvt_len);
+
 }  // extern "C"

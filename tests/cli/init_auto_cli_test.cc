@@ -55,7 +55,9 @@ TEST(InitAutoCli, ReportRecordsTheComputedStart) {
   // Whether the fit was repeated from its estimate, in the report's words.
   const std::string how = j["solver"]["recentring"];
   EXPECT_TRUE(how == "none" || how == "repeated" || how == "repeat_failed") << how;
-  if (how != "repeated") EXPECT_EQ(j["solver"]["recentring_iterations"], 0);
+  if (how != "repeated") {
+    EXPECT_EQ(j["solver"]["recentring_iterations"], 0);
+  }
   EXPECT_THAT(Slurp(out), HasSubstr("--init auto"));
 }
 

@@ -59,7 +59,6 @@ struct Workspace {
   using VecW = Eigen::Matrix<double, kWork, 1>;
   using VecIN2 = Eigen::Matrix<int, kN2, 1>;
   using VecCN = Eigen::Matrix<std::complex<double>, N, 1>;
-  using MatCNNM = Eigen::Matrix<std::complex<double>, Sum(N, M), N>;
 
   int n = N == kDyn ? 0 : N;
   int m = M == kDyn ? 0 : M;
@@ -69,7 +68,6 @@ struct Workspace {
   MatNM B;
   MatM R;
   Eigen::LLT<MatM> r_llt;
-  Eigen::SelfAdjointEigenSolver<MatN> q_eig;
   MatN q_checked;  // the last Q that passed the PSD check (fixed solver cache)
   bool q_checked_valid = false;
 
@@ -79,8 +77,7 @@ struct Workspace {
   MatNM XB;
   MatMN K;
   Eigen::LLT<MatN> x_llt, w_llt;
-  Eigen::EigenSolver<MatN> eig;
-  VecCN closed_loop;
+  VecCN closed_loop;  // eig(Ac) when the certificate does not apply
 
   // Schur path: extended pencil H - s J, its balancing and QR deflation,
   // the ordered QZ, and the stable-subspace basis.
@@ -101,13 +98,11 @@ struct Workspace {
   Eigen::RealSchur<MatN> schur;
   MatS L;    // overwritten by its LU factors
   VecS rhs;  // overwritten by the solution
-  // Newton path, dynamic n: Bartels-Stewart (real Schur of Ac, DTRSYL).
+  // Newton path, dynamic n: Bartels-Stewart (real Schur of Ac, DTRSYL). The
+  // cold stages' LAPACK spectra (care_impl.h) also work in T, wr, wi (and,
+  // for the PBH test of the diagnosis, in H and alphar).
   MatN T, U;
   VecN wr, wi;
-
-  // Stabilisability diagnosis (PBH test).
-  Eigen::EigenSolver<MatN> a_eig;
-  MatCNNM pbh;
 
   // Sizes the dynamic buffers and the LAPACK workspace (queried).
   void Resize(int rows, int inputs);
