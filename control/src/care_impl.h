@@ -861,10 +861,8 @@ Outcome Diagnose(Ws& ws, Outcome failure) {
 // ---------------------------------------------------------------------------
 // The cold stages (input checks, the Schur path, the eigenvalue check, the
 // diagnosis) are compiled once per workspace in units of their own,
-// care_stage_{schur,eigen}_{fixed,dynamic}.cc: the Eigen eigen-solvers and
-// complex SVDs they instantiate made one unit holding the whole solver take
-// over a minute and 1.5 GB of compiler memory; split, the units build in
-// parallel. The hot Newton path stays inline in care_fixed.cc.
+// care_stages_{fixed,dynamic}.cc, which build in parallel with the rest.
+// The hot Newton path stays inline in care_fixed.cc.
 using FixedWorkspace62 = Workspace<6, 2>;  // the controller's (care_fixed.cc)
 using DynamicWorkspace = Workspace<kDyn, kDyn>;  // the dynamic API's (care.cc)
 extern template Outcome Validate(FixedWorkspace62&, const CareOptions&);
