@@ -72,7 +72,8 @@
 // solve fails, a PBH test (rank [A - lambda I, B] < n for an eigenvalue lambda
 // of A with Re(lambda) >= -(1e-8 |lambda| + 100 n eps ||A||_F): smallest
 // singular value <= 1e-8 ||[A B]||_F) tells kNotStabilizable from the status
-// of the failure.
+// of the failure. Those eigenvalues and singular values are LAPACK's (DSYEV,
+// DGEES, DGESVD), the Schur method's QZ too (DGGES).
 // That test is not scale invariant: on a badly scaled system that the Schur
 // method also fails on (e.g. with balance = false) it may call a controllable
 // mode uncontrollable.
