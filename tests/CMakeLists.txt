@@ -46,6 +46,11 @@ if(TRMS_BUILD_TESTS)
   # 1-1.6 GB alone), and the heap counter (it replaces malloc for the whole
   # binary).
   trms_unity(trms_cli_tests 7)
+  # The CLI tests run the trms executable and read what it writes: their own
+  # code does no numerics, and GoogleTest's and nlohmann/json's templates
+  # optimised were half of their compile (unity unit 0: 22.3 s at -O3, 10.9 s
+  # at -O0). The libraries they link stay optimised.
+  target_compile_options(trms_cli_tests PRIVATE -O0)
   trms_unity(trms_identify_tests 7)
   set(_d ${CMAKE_CURRENT_SOURCE_DIR}/control)
   trms_unity(trms_control_tests 6 SKIP ${_d}/care_lyapunov_test.cc ${_d}/heap_counter_test.cc)
