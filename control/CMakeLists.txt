@@ -12,7 +12,6 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(trms_control PUBLIC TRMS_HAVE_MPI=1)
 endif()
 # Unity units (cmake/TrmsPch.cmake); the CARE stage instantiations and the
-# units of 10-15 s each (the estimator's Jets, the plant sampler) on their own.
+# estimator's Jets (15 s) on their own.
 file(GLOB _care_stages ${CMAKE_CURRENT_SOURCE_DIR}/src/care_stages_*.cc)
-trms_unity(trms_control 5 SKIP ${_care_stages} ${CMAKE_CURRENT_SOURCE_DIR}/src/estimator.cc
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/plant_sampler.cc)
+trms_unity(trms_control 5 SKIP ${_care_stages} ${CMAKE_CURRENT_SOURCE_DIR}/src/estimator.cc)

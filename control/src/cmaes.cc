@@ -5,10 +5,9 @@
 #include <numeric>
 #include <sstream>
 
-#include <Eigen/Eigenvalues>
-
 #include "trms/errors.h"
 #include "trms/parallel.h"
+#include "trms/symmetric_eigen.h"
 
 namespace trms {
 
@@ -360,12 +359,12 @@ void Cmaes::Tell(const std::vector<double>& costs) {
   // first generations; it is not in [T] and does not act in normal runs).
   sigma_ *= std::exp(std::min(1.0, (c_sigma_ / d_sigma_) * (ps_norm / chi_n_ - 1)));
 
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C_);
-  eigen_ok_ = es.info() == Eigen::Success && es.eigenvalues().minCoeff() > 0 &&
-              es.eigenvalues().maxCoeff() <= options_.max_condition * es.eigenvalues().minCoeff();
-  if (es.info() == Eigen::Success && es.eigenvalues().minCoeff() > 0) {
-    B_ = es.eigenvectors();
-    eig_sqrt_ = es.eigenvalues().cwiseSqrt();
+  const SymmetricEigen es = SymmetricEigenDecomposition(C_);
+  eigen_ok_ = es.ok && es.values.minCoeff() > 0 &&
+              es.values.maxCoeff() <= options_.max_condition * es.values.minCoeff();
+  if (es.ok && es.values.minCoeff() > 0) {
+    B_ = es.vectors;
+    eig_sqrt_ = es.values.cwiseSqrt();
   }
 
   // Termination.

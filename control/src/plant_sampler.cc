@@ -3,11 +3,11 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
 #include "trms/errors.h"
 #include "trms/io.h"
+#include "trms/symmetric_eigen.h"
 
 namespace trms {
 
@@ -116,15 +116,15 @@ PlantDistribution LoadPlantDistribution(const std::string& report_path) {
   // Factor through the eigendecomposition so a PSD (rank-deficient) covariance
   // works too; tiny negative eigenvalues from round-off are clipped to 0.
   if (n > 0) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(
-        0.5 * (dist.covariance + dist.covariance.transpose()));
-    const double tol = 1e-10 * std::max(1e-300, es.eigenvalues().cwiseAbs().maxCoeff());
-    if (es.eigenvalues().minCoeff() < -1e-6 * std::max(1e-300, es.eigenvalues().maxCoeff()) &&
-        es.eigenvalues().minCoeff() < -tol) {
+    const SymmetricEigen es =
+        SymmetricEigenDecomposition(0.5 * (dist.covariance + dist.covariance.transpose()));
+    const double tol = 1e-10 * std::max(1e-300, es.values.cwiseAbs().maxCoeff());
+    if (es.values.minCoeff() < -1e-6 * std::max(1e-300, es.values.maxCoeff()) &&
+        es.values.minCoeff() < -tol) {
       throw InputError(report_path + ": covariance is not positive semi-definite");
     }
-    dist.factor = es.eigenvectors() *
-                  es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+    dist.factor = es.vectors *
+                  es.values.cwiseMax(0.0).cwiseSqrt().asDiagonal();
   } else {
     dist.factor.resize(0, 0);
   }

@@ -13,7 +13,6 @@
 #include <ceres/covariance.h>
 #include <ceres/manifold.h>
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
 #include "trms/errors.h"
@@ -21,6 +20,7 @@
 #include "trms/io.h"
 #include "trms/offsets.h"
 #include "trms/speed_scale.h"
+#include "trms/symmetric_eigen.h"
 
 #include "speed_scale_block.h"
 
@@ -1362,14 +1362,14 @@ Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& 
     res->warnings.push_back("some segment states are not determined by the data (the reduced "
                             "information needed a ridge); check the measured channels");
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(analysis.F);
+  const SymmetricEigen eig = SymmetricEigenDecomposition(analysis.F);
   // Descending order.
   res->singular_values.resize(nf);
   res->singular_vectors.resize(nf, nf);
   for (int k = 0; k < nf; ++k) {
     const int src = nf - 1 - k;
-    res->singular_values(k) = std::sqrt(std::max(eig.eigenvalues()(src), 0.0));
-    res->singular_vectors.col(k) = eig.eigenvectors().col(src);
+    res->singular_values(k) = std::sqrt(std::max(eig.values(src), 0.0));
+    res->singular_vectors.col(k) = eig.vectors.col(src);
   }
   const double smax = res->singular_values(0);
   id.s_null = o.rank_tolerance * smax;

@@ -5,10 +5,10 @@
 #include <limits>
 
 #include <ceres/jet.h>
-#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
 #include "trms/errors.h"
+#include "trms/symmetric_eigen.h"
 
 #include "channel_subset.h"
 
@@ -82,8 +82,8 @@ OffsetInformation ProfileOffsets(const Eigen::MatrixXd& F_ext, int num_free, dou
   out.parameter_information = Fpp - Fpo * cod.solve(Fpo.transpose());
   out.parameter_information = 0.5 * (out.parameter_information + out.parameter_information.transpose());
   // The offsets' variances: the same rule as the parameters' (fit.cc).
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (F_ext + F_ext.transpose()));
-  const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
+  const SymmetricEigen eig = SymmetricEigenDecomposition(0.5 * (F_ext + F_ext.transpose()));
+  const Eigen::VectorXd lambda = eig.values.cwiseMax(0.0);
   const double s_null = rank_tolerance * std::sqrt(lambda.maxCoeff());
   out.std_error.assign(static_cast<size_t>(no), std::numeric_limits<double>::quiet_NaN());
   out.determined.assign(static_cast<size_t>(no), false);
@@ -92,7 +92,7 @@ OffsetInformation ProfileOffsets(const Eigen::MatrixXd& F_ext, int num_free, dou
     bool null = false;
     for (int k = 0; k < n; ++k) {
       const double sv = std::sqrt(lambda(k));
-      const double v = eig.eigenvectors()(num_free + q, k);
+      const double v = eig.vectors(num_free + q, k);
       if (sv > s_null) {
         acc += v * v / lambda(k);
       } else if (std::abs(v) > 1e-6) {
