@@ -7,7 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD_DIR=${TRMS_BUILD_DIR:-build}
 JOBS=${TRMS_JOBS:-$(nproc)}
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+source scripts/generator.sh
+# shellcheck disable=SC2046  # the generator option is one word or none
+cmake -S . -B "$BUILD_DIR" $(trms_generator "$BUILD_DIR") -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
 if [ -n "${TRMS_TARGET:-}" ]; then
   cmake --build "$BUILD_DIR" -j "$JOBS" --target "$TRMS_TARGET"
 else

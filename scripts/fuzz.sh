@@ -7,7 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_PER=${1:-30}
 BUILD=${TRMS_SAN_BUILD_DIR:-build-san}
-CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
+source scripts/generator.sh
+# shellcheck disable=SC2046  # the generator option is one word or none
+CXX=clang++ cmake -S . -B "$BUILD" $(trms_generator "$BUILD") -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
   -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF -DTRMS_PYTHON=OFF >/dev/null
 targets=$(cd tests/fuzz && ls fuzz_*.cc | sed 's/\.cc$//')
 cmake --build "$BUILD" -j "${TRMS_JOBS:-$(nproc)}" --target $targets

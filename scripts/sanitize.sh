@@ -7,7 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 BUILD=${TRMS_SAN_BUILD_DIR:-build-san}
-CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
+source scripts/generator.sh
+# shellcheck disable=SC2046  # the generator option is one word or none
+CXX=clang++ cmake -S . -B "$BUILD" $(trms_generator "$BUILD") -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTRMS_FUZZ=ON \
   -DTRMS_BUILD_TESTS=ON -DTRMS_BUILD_BENCHMARKS=OFF -DTRMS_PYTHON=OFF -DTRMS_PCH=OFF >/dev/null
 cmake --build "$BUILD" -j "${TRMS_JOBS:-$(nproc)}"
 cd "$BUILD"

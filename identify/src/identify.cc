@@ -114,7 +114,7 @@ FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& firs
     FitResult kept = first;
     kept.solver.recentring = Recentring::kRepeatFailed;
     kept.warnings.push_back(
-        "the fit ended far from the --init auto start, and its repeat from the estimate ended " +
+        "the fit ended far from the computed start, and its repeat from the estimate ended " +
         std::string(FitStatusName(again.status)) +
         ": the relative errors and near-null directions are in units of the start");
     return kept;
