@@ -7,20 +7,8 @@
 
 #include <gtest/gtest.h>
 
-// gfortran's conventions (control/src/lapack.h): arguments by pointer,
-// column-major arrays, a hidden length per CHARACTER argument.
-extern "C" {
-void dgees_(const char* jobvs, const char* sort, int (*select)(const double*, const double*),
-            const int* n, double* a, const int* lda, int* sdim, double* wr, double* wi,
-            double* vs, const int* ldvs, double* work, const int* lwork, int* bwork, int* info,
-            std::size_t jobvs_len, std::size_t sort_len);
-void dsyev_(const char* jobz, const char* uplo, const int* n, double* a, const int* lda, double* w,
-            double* work, const int* lwork, int* info, std::size_t jobz_len, std::size_t uplo_len);
-void dgesvd_(const char* jobu, const char* jobvt, const int* m, const int* n, double* a,
-             const int* lda, double* s, double* u, const int* ldu, double* vt, const int* ldvt,
-             double* work, const int* lwork, int* info, std::size_t jobu_len,
-             std::size_t jobvt_len);
-}
+// The LAPACK routines, as the library declares them (gfortran's conventions).
+#include "../control/src/lapack.h"
 
 namespace trms::testing {
 
