@@ -865,14 +865,15 @@ Outcome Diagnose(Ws& ws, Outcome failure) {
 // The hot Newton path stays inline in care_fixed.cc.
 using FixedWorkspace62 = Workspace<6, 2>;  // the controller's (care_fixed.cc)
 using DynamicWorkspace = Workspace<kDyn, kDyn>;  // the dynamic API's (care.cc)
-extern template Outcome Validate(FixedWorkspace62&, const CareOptions&);
-extern template Outcome Validate(DynamicWorkspace&, const CareOptions&);
-extern template Outcome CheckClosedLoopEigenvalues(FixedWorkspace62&);
-extern template Outcome CheckClosedLoopEigenvalues(DynamicWorkspace&);
-extern template Outcome SchurSolve(FixedWorkspace62&, const CareOptions&);
-extern template Outcome SchurSolve(DynamicWorkspace&, const CareOptions&);
-extern template Outcome Diagnose(FixedWorkspace62&, Outcome);
-extern template Outcome Diagnose(DynamicWorkspace&, Outcome);
+// The stages of workspace WS, declared (PREFIX extern) or instantiated
+// (PREFIX empty, in its stage unit).
+#define TRMS_CARE_COLD_STAGES(PREFIX, WS)                             \
+  PREFIX template Outcome Validate(WS&, const CareOptions&);         \
+  PREFIX template Outcome SchurSolve(WS&, const CareOptions&);       \
+  PREFIX template Outcome CheckClosedLoopEigenvalues(WS&);           \
+  PREFIX template Outcome Diagnose(WS&, Outcome)
+TRMS_CARE_COLD_STAGES(extern, FixedWorkspace62);
+TRMS_CARE_COLD_STAGES(extern, DynamicWorkspace);
 
 // ---------------------------------------------------------------------------
 // The one solve sequence of care.h, shared by the four entry points:

@@ -1,14 +1,11 @@
-// The CARE solver's cold stages for the dynamic workspace: the input checks, the
+// The CARE solver's cold stages for the dynamic workspace -- the input checks, the
 // robust path (ordered QZ of the Hamiltonian pencil), the stabilising check by
-// the closed-loop eigenvalues and the diagnosis of a failed solve (PBH).
-// Compiled here, once (see the note above the declarations in care_impl.h).
+// the closed-loop eigenvalues and the diagnosis of a failed solve (PBH) --
+// compiled here, once (see the note above TRMS_CARE_COLD_STAGES in care_impl.h).
 #include "care_impl.h"
 
 namespace trms {
 namespace care_detail {
-template Outcome Validate(DynamicWorkspace&, const CareOptions&);
-template Outcome SchurSolve(DynamicWorkspace&, const CareOptions&);
-template Outcome CheckClosedLoopEigenvalues(DynamicWorkspace&);
-template Outcome Diagnose(DynamicWorkspace&, Outcome);
+TRMS_CARE_COLD_STAGES(, DynamicWorkspace);
 }  // namespace care_detail
 }  // namespace trms
