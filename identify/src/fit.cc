@@ -1684,13 +1684,25 @@ InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,
   SegmentData d = MakeSegment(pl, 0, o, scale, linear, layout);
   d.measure_last = true;
   d.continuity = false;
-  const SegmentStateFit fit = FitSegmentState(d, out.x0, 100);
+  std::vector<int> offset_channels;
+  for (int c = 0; c < kNx; ++c) {
+    if (o.fit_offsets[c] && pl.channels[c]) offset_channels.push_back(c);
+  }
+  const SegmentStateFit fit = offset_channels.empty()
+                                  ? FitSegmentState(d, out.x0, 100)
+                                  : FitSegmentStateAndOffsets(d, out.x0, offset_channels, 100);
   if (!fit.converged) {
     out.message = "initial state fit on the first " + Fmt(log.t[k_end] - log.t[0]) +
                   " s did not converge: " + fit.message;
     return out;
   }
   out.x0 = fit.x;
+  for (size_t j = 0; j < offset_channels.size(); ++j) {
+    const int c = offset_channels[j];
+    out.offset_fitted[c] = true;
+    out.offset[c] = fit.offsets[j];
+    out.offset_std_error[c] = fit.offset_std_errors[j];
+  }
   out.ok = true;
   return out;
 }

@@ -250,15 +250,26 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     }
   }
   auto TrainLog = [&](size_t l) -> const Log& { return any_offset ? corrected[l] : train[l].log; };
-  for (size_t l = 0; any_scale && l < validate.size(); ++l) {
-    held_out.push_back(ScaleSpeedColumns(validate[l].log, speed));
-  }
-  auto HeldOutLog = [&](size_t l) -> const Log& { return any_scale ? held_out[l] : validate[l].log; };
   FitOptions vfit = options.fit;  // noise levels in the validated logs' units
   for (int c = 0; c < kNx; ++c) {
     if (speed[c] > 0) vfit.noise_sigma[c] *= speed[c];
     if (speed[c] > 0) vfit.quantization[c] *= speed[c];
   }
+  // Held-out logs: rotor speeds in rad/s, then their initial state (and,
+  // with fit_offsets, their own encoder offsets) fitted on the first
+  // x0_window_seconds with the parameters fixed; validated on y - offset.
+  std::vector<InitialStateEstimate> held_out_x0;
+  for (size_t l = 0; l < validate.size(); ++l) {
+    held_out.push_back(any_scale ? ScaleSpeedColumns(validate[l].log, speed) : validate[l].log);
+    held_out_x0.push_back(
+        EstimateInitialState(held_out.back(), p, options.x0_window_seconds, vfit));
+    for (StateVector& x : held_out.back().x) {
+      for (int c = 0; c < kNx; ++c) {
+        if (held_out_x0.back().offset_fitted[c]) x(c) -= held_out_x0.back().offset[c];
+      }
+    }
+  }
+  auto HeldOutLog = [&](size_t l) -> const Log& { return held_out[l]; };
   if (options.validate_training) {
     for (size_t l = 0; l < train.size(); ++l) {
       LogValidation v =
@@ -269,8 +280,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   }
   for (size_t h = 0; h < validate.size(); ++h) {
     const IdentifyLog& l = validate[h];
-    const InitialStateEstimate x0 =
-        EstimateInitialState(HeldOutLog(h), p, options.x0_window_seconds, vfit);
+    const InitialStateEstimate& x0 = held_out_x0[h];
     if (!x0.ok) {
       out.warnings.push_back("held-out log " + l.name + ": " + x0.message +
                              "; using the first-row guess");
@@ -278,9 +288,14 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     LogValidation v = ValidateOnLog(l.name, HeldOutLog(h), p, x0.x0, channels, options.simulator);
     v.held_out = true;
     char buf[96];
-    std::snprintf(buf, sizeof buf, "x0 fitted on the first %g s (parameters fixed)",
-                  options.x0_window_seconds);
+    bool offsets = false;
+    for (int c = 0; c < kNx; ++c) offsets = offsets || x0.offset_fitted[c];
+    std::snprintf(buf, sizeof buf, "%s fitted on the first %g s (parameters fixed)",
+                  offsets ? "x0 and encoder offsets" : "x0", options.x0_window_seconds);
     v.x0_source = x0.ok ? buf : "first-row guess (x0 fit failed)";
+    v.offset_fitted = x0.offset_fitted;
+    v.offset = x0.offset;
+    v.offset_std_error = x0.offset_std_error;
     out.validation.push_back(std::move(v));
   }
   PredictionOptions po;

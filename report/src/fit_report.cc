@@ -22,8 +22,11 @@ constexpr double kZ95 = 1.959963984540054;  // normal 97.5 % quantile
 // A finite number, or null (JSON has no NaN).
 json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-// offsets.<log>.<channel> = {value, std_error (null: not determined), determined}
-// [rad], for the training logs with fitted encoder offsets (offsets.h).
+// offsets.<log>.<channel> = {value, std_error (null: not determined),
+// determined, held_out} [rad], for the logs with fitted encoder offsets
+// (offsets.h): the training logs' from the fit, the held-out logs' fitted
+// with their x0 on the x0 window (EstimateInitialState, fit.h), their std
+// error conditional on the fitted parameters.
 json OffsetsJson(const IdentifyResult& r) {
   json out = json::object();
   for (const LogEstimate& le : r.fit.logs) {
@@ -33,9 +36,26 @@ json OffsetsJson(const IdentifyResult& r) {
       lj[StateName(c)] = {{"value", Num(le.offset[c])},
                           {"std_error", le.offset_determined[c] ? Num(le.offset_std_error[c]) : json(nullptr)},
                           {"determined", le.offset_determined[c]},
+                          {"held_out", false},
                           {"unit", "rad"}};
     }
     if (!lj.empty()) out[le.name] = lj;
+  }
+  for (const LogValidation& v : r.validation) {
+    if (!v.held_out) continue;
+    json lj = json::object();
+    for (int c = 0; c < kNx; ++c) {
+      if (!v.offset_fitted[c]) continue;
+      const bool determined = std::isfinite(v.offset_std_error[c]);
+      lj[StateName(c)] = {{"value", Num(v.offset[c])},
+                          {"std_error", Num(v.offset_std_error[c])},
+                          {"determined", determined},
+                          {"held_out", true},
+                          {"estimated_on", v.x0_source},
+                          {"std_error_note", "conditional on the fitted parameters"},
+                          {"unit", "rad"}};
+    }
+    if (!lj.empty()) out[v.name] = lj;
   }
   return out;
 }
@@ -476,14 +496,24 @@ std::string OffsetsSummary(const FitResult& fit) {
 // The offsets' table (a Markdown table in the text summary).
 std::string OffsetsTable(const IdentifyResult& r) {
   std::ostringstream out;
-  out << "\nencoder offsets [rad] (y_logged = x + offset; held-out logs: not estimated, not applied):\n"
+  out << "\nencoder offsets [rad] (y_logged = x + offset; a held-out log's fitted with its x0 on "
+         "the x0 window, parameters fixed, its std error conditional on them):\n"
       << "| log | channel | offset | std error |\n|---|---|---|---|\n";
+  auto row = [&](const std::string& log, int c, double value, bool determined, double se) {
+    out << "| " << log << " | " << StateName(c) << " | " << Fmt("%.6g", value) << " | "
+        << (determined ? Fmt("%.3g", se) : "not determined") << " |\n";
+  };
   for (const LogEstimate& le : r.fit.logs) {
     for (int c = 0; c < kNx; ++c) {
-      if (!le.offset_fitted[c]) continue;
-      out << "| " << le.name << " | " << StateName(c) << " | " << Fmt("%.6g", le.offset[c]) << " | "
-          << (le.offset_determined[c] ? Fmt("%.3g", le.offset_std_error[c]) : "not determined")
-          << " |\n";
+      if (le.offset_fitted[c]) row(le.name, c, le.offset[c], le.offset_determined[c], le.offset_std_error[c]);
+    }
+  }
+  for (const LogValidation& v : r.validation) {
+    for (int c = 0; c < kNx; ++c) {
+      if (v.held_out && v.offset_fitted[c]) {
+        row(v.name + " (held out)", c, v.offset[c], std::isfinite(v.offset_std_error[c]),
+            v.offset_std_error[c]);
+      }
     }
   }
   return out.str();

@@ -62,6 +62,27 @@ TEST(OffsetsCli, ReportHasTheOffsetsWithTheirErrors) {
     EXPECT_EQ(o.at("unit"), "rad");
     EXPECT_FALSE(j.at("offsets").at(name).contains("alpha_h"));
   }
+  // A held-out log has its own encoder zero: fitted with its x0 on the
+  // --x0-window, in the report beside the training logs' (held_out true) and
+  // in the table; without it the held-out prediction is worse.
+  const std::string v = OffsetLog(dir, "v.csv", 5, 0.04);
+  const auto hv = RunTrms(base + " --fit-offsets alpha_v --validate " + v, dir);
+  ASSERT_EQ(hv.exit_code, 0) << hv.err << hv.out;
+  EXPECT_THAT(hv.out, HasSubstr("| v.csv (held out) | alpha_v |"));
+  const nlohmann::json jv = nlohmann::json::parse(Slurp(report));
+  const auto& ov = jv.at("offsets").at("v.csv").at("alpha_v");
+  EXPECT_TRUE(ov.at("held_out").get<bool>());
+  EXPECT_FALSE(jv.at("offsets").at("a.csv").at("alpha_v").at("held_out").get<bool>());
+  EXPECT_THAT(ov.at("estimated_on").get<std::string>(), HasSubstr("encoder offsets fitted on the first 2 s"));
+  // Its std error is conditional on the fitted parameters, whose own errors
+  // shift it further (measured: 0.0418 +- 9.5e-05 with a1, b1, b2, kfv, Bv fitted
+  // on the two 4 s logs): checked against the encoder zero to 5 mrad.
+  const double vv = ov.at("value").get<double>(), vse = ov.at("std_error").get<double>();
+  EXPECT_GT(vse, 0);
+  EXPECT_NEAR(vv, 0.04, 0.005) << vv << " +- " << vse;
+  const double with_offset = jv.at("prediction_fit_percent").at("v.csv").at("alpha_v").get<double>();
+  EXPECT_GT(with_offset, 90.0);
+
   // Without the flag the same logs fail (the constants cannot explain the
   // offsets: measured, residuals > 10 x the noise); the failed report has the
   // key, empty.

@@ -267,6 +267,35 @@ TEST_F(FitOffsetsTest, YawOffsetsTradeAgainstAh0) {
   }
 }
 
+// A held-out log's own encoder zero (EstimateInitialState with fit_offsets):
+// fitted with x0 on the first window, the parameters fixed at the truth; the
+// pitch offset within 3 sigma, the state in the true (offset-free) frame;
+// without fit_offsets nothing is fitted and x0 is off.
+TEST(HeldOutOffsets, TheInitialStateFitRecoversAPitchOffset) {
+  const Parameters truth = Truth();
+  const Log log = MakeLog(truth, 7, 4.0, 0.04);
+  const Log clean = MakeLog(truth, 7, 4.0, 0.0);
+  FitOptions o;
+  o.noise_sigma = {1e-3, 1e-3, 1e-2, 1e-2, 1e-1, 1e-1};
+  o.fit_offsets = ParseOffsetChannels("alpha_v");
+  const InitialStateEstimate e = EstimateInitialState(log, truth, 2.0, o);
+  ASSERT_TRUE(e.ok) << e.message;
+  ASSERT_TRUE(e.offset_fitted[kAlphaV]);
+  EXPECT_FALSE(e.offset_fitted[kAlphaH]);
+  const double se = e.offset_std_error[kAlphaV];
+  ASSERT_TRUE(std::isfinite(se) && se > 0 && se < 0.01) << se;
+  std::printf("[ offsets ] held-out alpha_v offset %.6f +- %.2g (truth +0.04)\n",
+              e.offset[kAlphaV], se);
+  EXPECT_LE(std::abs(e.offset[kAlphaV] - 0.04), 3 * se);
+  EXPECT_NEAR(e.x0(kAlphaV), clean.x[0](kAlphaV), 3 * se + 3e-3);
+
+  o.fit_offsets = {};
+  const InitialStateEstimate plain = EstimateInitialState(log, truth, 2.0, o);
+  ASSERT_TRUE(plain.ok) << plain.message;
+  for (int c = 0; c < kNx; ++c) EXPECT_FALSE(plain.offset_fitted[c]);
+  EXPECT_GT(std::abs(plain.x0(kAlphaV) - clean.x[0](kAlphaV)), 0.005);  // measured 0.0136
+}
+
 TEST(FitOffsets, OnlyEncoderAnglesAreValidOptions) {
   FitOptions o;
   o.fit_offsets[kOmegaM] = true;  // not an encoder angle

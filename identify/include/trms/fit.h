@@ -349,11 +349,17 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p);
 
 // The initial state of a log for a free-run comparison with fixed parameters:
 // a least-squares fit of x0 alone on the first `window_seconds` of the log (one
-// shooting segment, the channels and noise levels of `options`).
+// shooting segment, the channels and noise levels of `options`). With
+// `options.fit_offsets` on a channel the log measures, that channel's encoder
+// offset (y_logged = x + offset) is fitted with x0 on the same window: a
+// held-out log has its own arbitrary encoder zero.
 struct InitialStateEstimate {
   StateVector x0 = StateVector::Zero();
   bool ok = false;
   std::string message;
+  std::array<bool, kNx> offset_fitted{};
+  std::array<double, kNx> offset{};            // [rad]
+  std::array<double, kNx> offset_std_error{};  // [rad]; NaN: not determined on the window
 };
 InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,
                                           double window_seconds, const FitOptions& options);

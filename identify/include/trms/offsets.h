@@ -28,9 +28,10 @@
 //    then reports the yaw offsets (and ah0) as not determined (no standard
 //    error); only differences between logs are. Fix ah0 to determine them
 //    through the cable (poorly when Cc is small).
-//  * Held-out (`--validate`) logs: offsets are NOT estimated and not applied
-//    (their free run starts from an x0 fitted on the raw data); the report
-//    says so. Training logs are validated on the offset-corrected data.
+//  * Held-out (`--validate`) logs: their offsets are fitted with their x0 on
+//    the x0 window, parameters fixed (EstimateInitialState, fit.h), and their
+//    validation uses y - offset; the std errors are conditional on the fitted
+//    parameters. Training logs are validated on the offset-corrected data.
 //
 // The standard errors come from the reduced information matrix (fit.h) with
 // the segment states eliminated; the offsets are eliminated in turn (their

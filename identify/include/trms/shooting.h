@@ -32,6 +32,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
@@ -215,8 +216,20 @@ struct SegmentStateFit {
   bool converged = false;  // Ceres reports CONVERGENCE
   bool improved = false;   // no FAILURE, at least one iteration, cost not above the start's
   std::string message;     // Ceres' summary message
+  // FitSegmentStateAndOffsets only: the offsets [rad] and their standard
+  // errors (NaN where not determined), in the order of its channels.
+  std::vector<double> offsets, offset_std_errors;
 };
 SegmentStateFit FitSegmentState(const SegmentData& data, const StateVector& guess,
                                 int max_iterations);
+
+// The same fit with one encoder offset per listed channel (alpha_v and/or
+// alpha_h; y_logged = x + offset, offsets.h) as further unknowns, started at
+// 0: a held-out log's arbitrary encoder zero (EstimateInitialState). The
+// standard errors are s^2 (J^T J)^-1 at the solution, s^2 the residual
+// variance of the window.
+SegmentStateFit FitSegmentStateAndOffsets(const SegmentData& data, const StateVector& guess,
+                                          const std::vector<int>& offset_channels,
+                                          int max_iterations);
 
 }  // namespace trms

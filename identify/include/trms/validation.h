@@ -101,6 +101,11 @@ struct LogValidation {
   Divergence divergence;          // of the free run; scores are empty when diverged
   std::vector<ChannelScore> scores;
   KStepPrediction prediction;     // filled by Identify (PredictKStep)
+  // A held-out log's encoder offsets, fitted with x0 (EstimateInitialState,
+  // fit.h) when the fit has fit_offsets; the validation then uses y - offset.
+  std::array<bool, kNx> offset_fitted{};
+  std::array<double, kNx> offset{};            // [rad]
+  std::array<double, kNx> offset_std_error{};  // [rad]; NaN: not determined
   // The free run reached the end of the log without diverging.
   bool ok() const { return simulation.outcome.ok() && !divergence.diverged; }
 };
