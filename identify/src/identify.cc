@@ -11,6 +11,12 @@
 
 namespace trms {
 
+namespace {
+// An angle whose noise-limited fit % (validation.h) is below this gets a
+// warning: its fit % then says more about the experiment than the model.
+constexpr double kNoiseLimitWarningPercent = 95.0;
+}  // namespace
+
 bool IdentifyOptions::IsValid(std::string* why) const {
   if (!fit.IsValid(why)) return false;
   auto fail = [&](const std::string& m) {
@@ -317,6 +323,16 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     if (!v.prediction.ok) {
       out.warnings.push_back("the k-step prediction on " + v.name + " failed: " +
                              v.prediction.message);
+    }
+    for (const ChannelScore& s : v.prediction.scores) {
+      if ((s.channel == kAlphaV || s.channel == kAlphaH) &&
+          s.noise_limited_fit_percent < kNoiseLimitWarningPercent) {
+        out.warnings.push_back(
+            v.name + ": the noise alone limits the " + StateName(s.channel) + " fit % to " +
+            FormatDouble(std::round(s.noise_limited_fit_percent * 10) / 10) +
+            " (a perfect model's, at the fit's noise level): the angle moves too little to "
+            "judge the model there; a more exciting experiment moves it more");
+      }
     }
   }
   std::set<int> missed;

@@ -54,6 +54,17 @@ double FitPercent(const std::vector<double>& y, const std::vector<double>& y_sim
   return 100.0 * (1.0 - std::sqrt(err) / std::sqrt(dev));
 }
 
+double NoiseLimitedFitPercent(const std::vector<double>& y, double sigma) {
+  if (y.size() < 2 || !(sigma > 0)) return kNaN;
+  double mean = 0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(y.size());
+  double dev = 0;
+  for (double v : y) dev += (v - mean) * (v - mean);
+  if (!(dev > 0)) return kNaN;
+  return 100.0 * (1.0 - sigma / std::sqrt(dev / static_cast<double>(y.size())));
+}
+
 double Rmse(const std::vector<double>& y, const std::vector<double>& y_sim) {
   if (y.empty() || y.size() != y_sim.size()) return kNaN;
   double err = 0;
@@ -229,6 +240,11 @@ KStepPrediction PredictKStep(const Log& log, const Parameters& params, const Sta
     for (size_t k = kw; k < stop; ++k) out.x[k] = sim.x[k - kb];
   }
   out.scores = Scores(log, out.x, channels);
+  for (ChannelScore& s : out.scores) {
+    std::vector<double> y(n);
+    for (size_t k = 0; k < n; ++k) y[k] = log.x[k](s.channel);
+    s.noise_limited_fit_percent = NoiseLimitedFitPercent(y, 1.0 / base.inv_sigma[s.channel]);
+  }
   out.ok = true;
   return out;
 }

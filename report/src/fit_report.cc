@@ -329,6 +329,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   // Validation and per-log details.
   json fitp = json::object(), rmse = json::object(), logs = json::object();
   json pfitp = json::object(), prmse = json::object(), free_run = json::object();
+  json plimit = json::object();  // noise_limited_fit_percent: a perfect model's fit %
   auto add_log = [&](const IdentifyLog& l, bool held_out, const LogEstimate* est) {
     json lj;
     lj["role"] = held_out ? "validate" : "train";
@@ -392,13 +393,15 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
       if (!kp.ok) pj["message"] = kp.message;
       lj["prediction"] = pj;
       if (kp.ok) {
-        json fj = json::object(), ej = json::object();
+        json fj = json::object(), ej = json::object(), cj = json::object();
         for (const ChannelScore& s : kp.scores) {
           fj[StateName(s.channel)] = Num(s.fit_percent);
           ej[StateName(s.channel)] = Num(s.rmse);
+          cj[StateName(s.channel)] = Num(s.noise_limited_fit_percent);
         }
         pfitp[l.name] = fj;
         prmse[l.name] = ej;
+        plimit[l.name] = cj;
       }
     } else if (est) {
       lj["x0"] = StateJson(est->x0);
@@ -437,6 +440,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                            {"message", ResidualSummary(r)}};
   j["prediction_fit_percent"] = pfitp;
   j["prediction_rmse"] = prmse;
+  j["noise_limited_fit_percent"] = plimit;
   j["logs"] = logs;
   j["offsets"] = OffsetsJson(r);
   if (HasSpeedScale(r.fit)) j["speed_scale"] = SpeedScaleJson(r);
@@ -638,6 +642,12 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
         for (const ChannelScore& s : v.prediction.scores) {
           out << " " << StateName(s.channel) << " "
               << (std::isfinite(s.fit_percent) ? Fmt("%.2f%%", s.fit_percent) : "n/a");
+        }
+        out << "\n    a perfect model at the fit's noise levels:";
+        for (const ChannelScore& s : v.prediction.scores) {
+          out << " " << StateName(s.channel) << " "
+              << (std::isfinite(s.noise_limited_fit_percent) ? Fmt("%.2f%%", s.noise_limited_fit_percent)
+                                                         : "n/a");
         }
       }
       out << "\n";

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <random>
 #include <set>
 
 #include <ceres/gradient_checker.h>
@@ -224,6 +225,23 @@ TEST(Validation, FitPercentAndRmse) {
   EXPECT_DOUBLE_EQ(Rmse(y, {1, 2, 3, 4}), 1.0);
   EXPECT_TRUE(std::isnan(FitPercent({2, 2, 2}, {2, 2, 2})));  // constant y: undefined
   EXPECT_TRUE(std::isnan(FitPercent(y, {1, 2})));
+}
+
+// A perfect model's fit % against a noisy channel: 100 (1 - sigma / std(y)).
+TEST(Validation, NoiseLimitedFitPercent) {
+  const std::vector<double> y = {-1, 1, -1, 1};  // std 1
+  EXPECT_NEAR(NoiseLimitedFitPercent(y, 0.1), 90.0, 1e-12);
+  EXPECT_TRUE(std::isnan(NoiseLimitedFitPercent(y, 0)));
+  EXPECT_TRUE(std::isnan(NoiseLimitedFitPercent({2, 2, 2}, 0.1)));
+  // The expected fit of the noise-free signal to its noisy measurement.
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.05);
+  std::vector<double> clean(20000), noisy(20000);
+  for (size_t k = 0; k < clean.size(); ++k) {
+    clean[k] = std::sin(0.01 * static_cast<double>(k));
+    noisy[k] = clean[k] + noise(rng);
+  }
+  EXPECT_NEAR(FitPercent(noisy, clean), NoiseLimitedFitPercent(noisy, 0.05), 0.1);
 }
 
 // ---------------------------------------------------------------------------

@@ -193,6 +193,18 @@ TEST(ClosedLoop, FreeRunDivergesAndThePredictionFitsFullState) {
   EXPECT_EQ(v.prediction.window_starts.size(), static_cast<size_t>(seconds));
   std::printf("full state: free run diverged at t = %.2f s; 1 s prediction alpha_v %.2f %%, "
               "alpha_h %.2f %%\n", v.divergence.at_s, fit.at(kAlphaV), fit.at(kAlphaH));
+  // Every score has the fit % a perfect model would reach at the noise
+  // levels; the fitted model comes within 1 point of it on the angles
+  // (measured: 0.16 and 0.10 below it).
+  for (const ChannelScore& s : v.prediction.scores) {
+    ASSERT_TRUE(std::isfinite(s.noise_limited_fit_percent)) << StateName(s.channel);
+    EXPECT_LT(s.noise_limited_fit_percent, 100.0);
+    std::printf("  %s: %.2f %% (a perfect model: %.2f %%)\n", StateName(s.channel),
+                s.fit_percent, s.noise_limited_fit_percent);
+    if (s.channel == kAlphaV || s.channel == kAlphaH) {
+      EXPECT_GT(s.fit_percent, s.noise_limited_fit_percent - 1.0) << StateName(s.channel);
+    }
+  }
 }
 
 // Angles-only logs of the same rig: the rates and rotor speeds of every

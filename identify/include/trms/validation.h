@@ -34,6 +34,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,18 @@ struct ChannelScore {
   int channel = 0;          // state index
   double fit_percent = 0;   // NaN when undefined
   double rmse = 0;          // [unit of the channel]
+  // The fit % a perfect model would score against this noisy channel,
+  // 100 (1 - sigma / std(y)), sigma the noise level the state fits use (given
+  // or estimated, with the quantisation): the limit the experiment's noise
+  // sets. An estimate: as good as sigma (the median-based estimate is coarse
+  // on a quantised channel; measured 1.86 against a true 1.34 mrad on
+  // 2048-count encoders with 1 mrad noise, so a model may score above it).
+  // k-step prediction scores only; NaN elsewhere.
+  double noise_limited_fit_percent = std::numeric_limits<double>::quiet_NaN();
 };
+
+// 100 (1 - sigma / std(y)) (std about the mean); NaN when y is constant or sigma is not > 0.
+double NoiseLimitedFitPercent(const std::vector<double>& y, double sigma);
 
 // Where and why a free run diverged (see the header comment).
 struct Divergence {
