@@ -4,30 +4,23 @@
 
 #include <limits>
 
-#include <vector>
-
 #include <Eigen/Cholesky>
 
-#include "lapack.h"
 #include "trms/io.h"
 #include "trms/model.h"
+#include "trms/symmetric_eigen.h"
 
 namespace trms::control_detail {
 
 namespace {
 
-// The smallest eigenvalue of the symmetric M (its lower triangle), by LAPACK's
-// DSYEV: Eigen's SelfAdjointEigenSolver, instantiated for each size, took this
-// unit 9.6 s to compile. A configuration check, once per load.
+// The smallest eigenvalue of the symmetric M, by the library's one
+// instantiation of Eigen's solver (trms/symmetric_eigen.h): instantiating it
+// here for each size took this unit 9.6 s to compile. A configuration check,
+// once per load.
 double SmallestEigenvalue(const Eigen::MatrixXd& M) {
-  const int n = static_cast<int>(M.rows());
-  Eigen::MatrixXd a = M;
-  Eigen::VectorXd w(n);
-  const int lwork = 3 * n;
-  std::vector<double> work(lwork);
-  int info = 0;
-  dsyev_("N", "L", &n, a.data(), &n, w.data(), work.data(), &lwork, &info, 1, 1);
-  return info == 0 ? w(0) : std::numeric_limits<double>::quiet_NaN();
+  const SymmetricEigen e = SymmetricEigenDecomposition(M);
+  return e.ok && e.values.size() > 0 ? e.values(0) : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
