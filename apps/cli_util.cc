@@ -68,6 +68,7 @@ const std::map<std::string, std::string>& FlagOfField() {
       {"free", "--free"},
       {"hover", "--hover"},
       {"init", "--init"},
+      {"smoothing_sigma", "--init-smoothing"},
       {"linear_solver", "--linear-solver"},
       {"logs", "--log"},
       {"loss", "--loss"},

@@ -126,6 +126,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     o.fit.channels_explicit = true;
   }
   o.init = ParseInitKind(a.init);
+  o.init_options.smoothing_sigma = a.init_smoothing;
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
   o.x0_window_seconds = a.x0_window;
@@ -308,6 +309,11 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "Start of the free constants: params (the --params file's values) or auto "
                   "(computed from the logs by equation error; needs omega_m, omega_t in every "
                   "log; fixed constants, bounds and the model structure still come from --params)")
+      ->capture_default_str();
+  sub->add_option("--init-smoothing", args->init_smoothing,
+                  "--init auto: width (standard deviation) of the Gaussian kernel that smooths "
+                  "the logs before their derivatives are taken [s]; wider for noisy or quantised "
+                  "angles (docs/identify.md)")
       ->capture_default_str();
   sub->add_flag("--auto-fix", args->auto_fix,
                 "Fix the parameters the data cannot determine at their INIT value and fit again");

@@ -319,6 +319,29 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
     throw InputError("`init` auto: the equation-error estimate is not a valid parameter set: " +
                      ValidateParameters(out.start).front());
   }
+  // The yaw inertia a4 cos^2 + a5: logs that hold the pitch near one angle
+  // determine only its value there, not the split, and a split with a5 ~ 0
+  // puts the start on the edge of the domain (M positive definite at every
+  // pitch needs a5 (a1 - a6) > a2^2), where the fit's first steps leave it
+  // (measured: every step rejected, the fit stopped at 59 x the noise). A
+  // split with a5 below a quarter of the file's share keeps the value at the
+  // logs' mean cos^2 and takes the file's split.
+  if (spec.free[kA4] && spec.free[kA5] && base[kA4] >= 0 && base[kA5] > 0) {
+    double c2 = 0;
+    for (const Sample& s : samples) c2 += std::cos(s.x(kAlphaV)) * std::cos(s.x(kAlphaV));
+    c2 /= static_cast<double>(samples.size());
+    const double i22 = out.start[kA4] * c2 + out.start[kA5];
+    const double share_file = base[kA5] / (base[kA4] * c2 + base[kA5]);
+    if (i22 > 0 && out.start[kA5] < 0.25 * share_file * i22) {
+      Parameters split = out.start;
+      split[kA5] = share_file * i22;
+      split[kA4] = (1 - share_file) * i22 / c2;
+      if (ValidateParameters(split).empty()) {
+        out.start = split;
+        out.yaw_inertia_split_from_params = true;
+      }
+    }
+  }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

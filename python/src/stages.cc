@@ -238,6 +238,7 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetList("fit_offsets", &a.fit_offsets);
   o.GetList("fit_speed_scale", &a.fit_speed_scale);
   o.Get("init", &a.init);
+  o.Get("init_smoothing", &a.init_smoothing);
   o.Get("auto_fix", &a.auto_fix);
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);
   o.Get("identifiability_threshold", &a.threshold);

@@ -255,7 +255,9 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                           {"equation_rms", rms},
                           {"samples", ie.num_samples},
                           {"iterations", ie.iterations},
-                          {"seconds", Num(ie.seconds)}};
+                          {"seconds", Num(ie.seconds)},
+                          {"smoothing_seconds", Num(options.init_options.smoothing_sigma)},
+                          {"yaw_inertia_split_from_params", ie.yaw_inertia_split_from_params}};
   }
 
   // Parameters.

@@ -52,6 +52,8 @@ TEST(InitAutoCli, ReportRecordsTheComputedStart) {
     EXPECT_TRUE(j["parameters"][name.get<std::string>()].contains("auto_start")) << name;
   }
   EXPECT_FALSE(ie["start"].contains("b2"));
+  EXPECT_DOUBLE_EQ(ie["smoothing_seconds"].get<double>(), 0.04);  // the --init-smoothing default
+  EXPECT_TRUE(ie["yaw_inertia_split_from_params"].is_boolean());
   // Whether the fit was repeated from its estimate, in the report's words.
   const std::string how = j["solver"]["recentring"];
   EXPECT_TRUE(how == "none" || how == "repeated" || how == "repeat_failed") << how;
@@ -86,6 +88,21 @@ TEST(InitAutoCli, BadInitValueAndUnusableLogs) {
   EXPECT_THAT(a.err, HasSubstr("omega_m"));
   EXPECT_THAT(a.err, HasSubstr("--init"));
   EXPECT_FALSE(fs::exists(out));
+  // A smoothing width that is not > 0 names the flag.
+  const std::string log = dir.File("full.csv");
+  ASSERT_EQ(RunTrms("simulate --params " + kVoltage +
+                        " --excitation prbs --duration 5 --noise 0.001 --no-plot --out " + log,
+                    dir)
+                .exit_code,
+            0);
+  for (const char* bad : {"0", "-0.1"}) {
+    const auto s = RunTrms("identify --params " + kVoltage + " --init auto --init-smoothing " +
+                               bad + " --log " + log + " --out " + out + " --quiet",
+                           dir);
+    EXPECT_EQ(s.exit_code, 2) << bad << ": " << s.err;
+    EXPECT_THAT(s.err, HasSubstr("--init-smoothing")) << s.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
 }
 
 }  // namespace

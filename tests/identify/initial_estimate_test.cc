@@ -130,3 +130,51 @@ TEST(InitialEstimate, AnglesOnlyAndMismatchedLogsAreRejected) {
 }  // namespace
 }  // namespace initial_estimate_test
 }  // namespace trms
+
+namespace trms {
+namespace initial_estimate_test {
+namespace {
+
+// The yaw inertia's split (a4 cos^2 + a5): closed-loop logs hold the pitch
+// near 0.6 rad, so they determine only its value there. On noisy, quantised
+// logs the regression's a5 collapses (measured on the 40 s logs of
+// docs/identify.md: 9e-7 x the truth), a start on the edge of the domain;
+// the split is then the parameter file's, the value at the logs' mean pitch
+// kept.
+TEST(InitialEstimate, ACollapsedYawInertiaSplitIsTheFilesOne) {
+  const Parameters truth = VoltageRig();
+  std::vector<Log> logs;
+  for (uint64_t seed : {1, 2}) {
+    Log log = ClosedLoopLog(truth, seed == 1 ? ExcitationType::kPrbs : ExcitationType::kMultisine,
+                            seed, 20.0, 0.001, kFullState);
+    const double q = 2 * M_PI / 2048;
+    for (StateVector& x : log.x) {
+      for (int c : {kAlphaV, kAlphaH}) x(c) = q * std::round(x(c) / q);
+    }
+    logs.push_back(std::move(log));
+  }
+  const ParameterSpec spec = ParameterSpec::Default(truth.structure);
+  const Parameters far = FarStart(truth, spec);
+  const InitialEstimate e =
+      EstimateInitialParameters({{"a", &logs[0]}, {"b", &logs[1]}}, far, spec, {});
+  ASSERT_TRUE(ValidateParameters(e.start).empty());
+  std::printf("a4 %.4g a5 %.4g (truth %.4g %.4g), split from the file: %d\n", e.start[kA4],
+              e.start[kA5], truth[kA4], truth[kA5], e.yaw_inertia_split_from_params ? 1 : 0);
+  ASSERT_TRUE(e.yaw_inertia_split_from_params);
+  double c2 = 0;
+  size_t n = 0;
+  for (const Log& log : logs) {
+    for (const StateVector& x : log.x) {
+      c2 += std::cos(x(kAlphaV)) * std::cos(x(kAlphaV));
+      ++n;
+    }
+  }
+  c2 /= static_cast<double>(n);
+  const double share = e.start[kA5] / (e.start[kA4] * c2 + e.start[kA5]);
+  const double file_share = far[kA5] / (far[kA4] * c2 + far[kA5]);
+  EXPECT_NEAR(share, file_share, 0.02 * file_share);  // c2 here over every sample, there the regression's
+}
+
+}  // namespace
+}  // namespace initial_estimate_test
+}  // namespace trms

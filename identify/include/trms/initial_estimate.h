@@ -81,6 +81,9 @@ struct InitialEstimate {
   // RMS of each measured acceleration over the samples [rad/s^2] (the
   // acceleration form's weights are its inverse).
   std::array<double, 4> acceleration_rms{};
+  // a4, a5 split as in the parameter file (their sum at the logs' mean
+  // pitch kept): the regression's a5 was below a quarter of the file's share.
+  bool yaw_inertia_split_from_params = false;
   size_t num_samples = 0;           // samples in the regression
   int iterations = 0;               // Levenberg-Marquardt iterations (both passes)
   double seconds = 0;               // wall time [s]
