@@ -126,7 +126,15 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     o.fit.channels_explicit = true;
   }
   o.init = ParseInitKind(a.init);
-  o.init_options.smoothing_sigma = a.init_smoothing;
+  o.init_smoothing_auto = a.init_smoothing == "auto";
+  if (!o.init_smoothing_auto) {
+    const std::vector<double> v = ParseNumberList("--init-smoothing", a.init_smoothing);
+    if (v.size() != 1 || !(v[0] > 0)) {
+      throw InputError("--init-smoothing: '" + a.init_smoothing +
+                       "' is not a width > 0 [s] or auto");
+    }
+    o.init_options.smoothing_sigma = v[0];
+  }
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
   o.x0_window_seconds = a.x0_window;
@@ -312,8 +320,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
       ->capture_default_str();
   sub->add_option("--init-smoothing", args->init_smoothing,
                   "--init auto: width (standard deviation) of the Gaussian kernel that smooths "
-                  "the logs before their derivatives are taken [s]; wider for noisy or quantised "
-                  "angles (docs/identify.md)")
+                  "the logs before their derivatives are taken [s], or auto: 0.04 s, and 0.1 s "
+                  "as well when that fit fails or leaves s^2 > 1.2 (the converged fit of lower "
+                  "cost is kept; docs/identify.md)")
       ->capture_default_str();
   sub->add_flag("--auto-fix", args->auto_fix,
                 "Fix the parameters the data cannot determine at their INIT value and fit again");

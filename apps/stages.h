@@ -32,7 +32,7 @@ struct IdentifyArgs {
   std::string fit_speed_scale;  // --fit-speed-scale omega_m,omega_t (speed_scale.h)
   double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0,
          prediction_horizon = 1.0;
-  double init_smoothing = 0.04;  // --init-smoothing: `init` auto's Gaussian smoothing [s]
+  std::string init_smoothing = "auto";  // --init-smoothing SECONDS|auto
   int substeps = 1, threads = 1, max_iterations = 100, auto_fix_rounds = 3, residual_lags = 25;
   bool auto_fix = false, quiet = false;
 };

@@ -15,6 +15,10 @@ namespace {
 // An angle whose noise-limited fit % (validation.h) is below this gets a
 // warning: its fit % then says more about the experiment than the model.
 constexpr double kNoiseLimitWarningPercent = 95.0;
+// `init` auto's smoothing widths when left to it [s], and the residual
+// variance above which the second is tried (a fit at the noise has ~1).
+constexpr double kAutoSmoothing[2] = {0.04, 0.1};
+constexpr double kAutoSmoothingRetryS2 = 1.2;
 }  // namespace
 
 bool IdentifyOptions::IsValid(std::string* why) const {
@@ -137,11 +141,63 @@ FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& firs
   return again;
 }
 
+// --init auto of a voltage model without a known torque in its logs: the
+// motion is invariant under every torque-scale constant x lambda
+// (IsTorqueScale), and the file sets the scale by holding b2. The logs tie
+// b2 to the other constants only through the gravity's sin part, nearly
+// collinear with b1's cos part near a hover, so from a computed start whose
+// rows are consistent but off in scale the fit stopped in a local minimum
+// (measured on closed-loop encoder logs, docs/identify.md: s^2 66 against
+// the truth's 0.79). Holding the scale at a1's computed start instead (b2
+// free), the same fit reached the truth's cost; its estimate x b2 (file) /
+// b2 (fit) on every torque constant is the same motion at the file's scale,
+// and the fit proper starts there.
+AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters& start,
+                               const ParameterSpec& spec, FitOptions* options,
+                               Parameters* rescaled) {
+  AnchorFit a;
+  if (start.structure.input != InputKind::kVoltage || spec.free[kB2] || !spec.free[kA1] ||
+      !(start[kB2] > 0)) {
+    return a;
+  }
+  for (const FitLog& l : logs) {
+    if (l.log->has_disturbance) return a;  // a known torque sets the scale
+  }
+  a.used = true;
+  ParameterSpec s = spec;
+  s.free[kB2] = true;
+  s.free[kA1] = false;
+  const FitResult f = FitParameters(logs, start, s, *options);
+  a.status = f.status;
+  a.iterations = f.solver.iterations;
+  a.seconds = f.solver.seconds;
+  if (!f.ok()) {
+    a.message = "the fit with a1 held ended " + std::string(FitStatusName(f.status));
+    return a;
+  }
+  a.scale = start[kB2] / f.estimate[kB2];
+  Parameters p = f.estimate;
+  for (int i = 0; i < kNumParameters; ++i) {
+    if (IsTorqueScale(i) && p.structure.IsActive(i)) p[i] *= a.scale;
+  }
+  p[kB2] = start[kB2];  // exactly the file's
+  if (!(std::isfinite(a.scale) && a.scale > 0) || !ValidateParameters(p).empty()) {
+    a.message = "its rescaled estimate is not a valid parameter set";
+    return a;
+  }
+  a.ok = true;
+  *rescaled = p;
+  options->speed_scale_start = ScaleStart(f, *options);  // rotor-speed scales are not torques
+  return a;
+}
+
 }  // namespace
 
-IdentifyResult Identify(const std::vector<IdentifyLog>& train,
-                        const std::vector<IdentifyLog>& validate, const Parameters& start,
-                        const ParameterSpec& spec, const IdentifyOptions& options) {
+namespace {
+
+IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
+                            const std::vector<IdentifyLog>& validate, const Parameters& start,
+                            const ParameterSpec& spec, const IdentifyOptions& options) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("identify: " + why);
   std::set<std::string> names;
@@ -184,6 +240,9 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   }
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
+  if (options.init == InitKind::kAuto) {
+    out.anchor_fit = AnchorAtPitchInertia(fit_logs, anchor, spec, &fit_options, &round_start);
+  }
   for (int round = 0;; ++round) {
     out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options);
     // Only from --init auto's computed start, where a far start comes from: a
@@ -353,6 +412,34 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   out.missed_channels.assign(missed.begin(), missed.end());
   out.ok = true;
   return out;
+}
+
+}  // namespace
+
+IdentifyResult Identify(const std::vector<IdentifyLog>& train,
+                        const std::vector<IdentifyLog>& validate, const Parameters& start,
+                        const ParameterSpec& spec, const IdentifyOptions& options) {
+  if (options.init != InitKind::kAuto || !options.init_smoothing_auto) {
+    return IdentifyOnce(train, validate, start, spec, options);
+  }
+  // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
+  // wider one when that fit failed or left s^2 above kAutoSmoothingRetryS2;
+  // the converged fit of lower cost is kept (measured, docs/identify.md: the
+  // narrow kernel fits open-loop 2 x 20 s tacho logs and the wide one does
+  // not; the wide one fits 2 x 6 s tacho logs and closed-loop encoder logs,
+  // where the narrow one ends in local minima).
+  IdentifyOptions o = options;
+  o.init_options.smoothing_sigma = kAutoSmoothing[0];
+  IdentifyResult first = IdentifyOnce(train, validate, start, spec, o);
+  first.init_smoothing_tried = {kAutoSmoothing[0]};
+  if (first.fit.ok() && first.fit.residual_variance <= kAutoSmoothingRetryS2) return first;
+  o.init_options.smoothing_sigma = kAutoSmoothing[1];
+  IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
+  const bool take_second =
+      second.fit.ok() && (!first.fit.ok() || second.fit.solver.final_cost < first.fit.solver.final_cost);
+  IdentifyResult& kept = take_second ? second : first;
+  kept.init_smoothing_tried = {kAutoSmoothing[0], kAutoSmoothing[1]};
+  return std::move(kept);
 }
 
 }  // namespace trms

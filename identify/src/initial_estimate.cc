@@ -250,6 +250,7 @@ InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const
   }
   InitialEstimate out;
   out.num_samples = samples.size();
+  out.smoothing_sigma = options.smoothing_sigma;
   // Pass 1, the torque form: linear least squares in linear coordinates
   // p_i = scale_i theta_i (scale: the file's values), unit weights (every row
   // is in N m). Its optimum is unique and found from any start; but the yaw

@@ -5,6 +5,7 @@
 // does not ask for (out=, report=, plots=) go to a temporary folder that is
 // removed. Errors raise ValueError with the CLI's message (flags named as on
 // the command line); the GIL is released while a stage runs.
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -238,7 +239,15 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetList("fit_offsets", &a.fit_offsets);
   o.GetList("fit_speed_scale", &a.fit_speed_scale);
   o.Get("init", &a.init);
-  o.Get("init_smoothing", &a.init_smoothing);
+  if (o.Has("init_smoothing") && !py::isinstance<py::str>(kwargs["init_smoothing"])) {
+    double v = 0;
+    o.Get("init_smoothing", &v);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    a.init_smoothing = buf;
+  } else {
+    o.Get("init_smoothing", &a.init_smoothing);
+  }
   o.Get("auto_fix", &a.auto_fix);
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);
   o.Get("identifiability_threshold", &a.threshold);

@@ -72,7 +72,7 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     channels, fit_offsets (["alpha_v", "alpha_h"]: per-log encoder offsets,
     report["offsets"]), fit_speed_scale (["omega_m", "omega_t"]: rotor speeds
     in arbitrary units, one scale per channel, report["speed_scale"]), init ("params" or "auto"),
-    init_smoothing (seconds, as --init-smoothing), auto_fix, auto_fix_rounds,
+    init_smoothing (seconds or "auto", as --init-smoothing), auto_fix, auto_fix_rounds,
     identifiability_threshold, x0_window, prediction_horizon (seconds, as
     --prediction-horizon), residual_lags, quantization ({"alpha_v": 0.00307}
     or "alpha_v=0.00307,...": the encoder step per channel, as

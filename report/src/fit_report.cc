@@ -256,7 +256,8 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                           {"samples", ie.num_samples},
                           {"iterations", ie.iterations},
                           {"seconds", Num(ie.seconds)},
-                          {"smoothing_seconds", Num(options.init_options.smoothing_sigma)},
+                          {"smoothing_seconds", Num(r.init_estimate.smoothing_sigma)},
+                          {"smoothing_tried", r.init_smoothing_tried},
                           {"yaw_inertia_split_from_params", ie.yaw_inertia_split_from_params}};
   }
 
@@ -469,6 +470,15 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                  {"linear_solver", fit.solver.linear_solver},
                  {"residuals", fit.solver.num_residuals},
                  {"parameters", fit.solver.num_parameters}};
+  const AnchorFit& af = r.anchor_fit;
+  j["solver"]["anchor_fit"] = {{"used", af.used},
+                               {"ok", af.ok},
+                               {"held", "a1"},
+                               {"status", af.used ? json(FitStatusName(af.status)) : json(nullptr)},
+                               {"iterations", af.iterations},
+                               {"seconds", Num(af.seconds)},
+                               {"torque_scale", Num(af.scale)},
+                               {"message", af.message}};
   j["warnings"] = r.warnings;
   return j.dump(2) + "\n";
 }
@@ -555,6 +565,13 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
         << fit.solver.recentring_iterations << " of the iterations";
   } else if (fit.solver.recentring == Recentring::kRepeatFailed) {
     out << "; its repeat from the estimate (far from the start) did not converge";
+  }
+  if (r.anchor_fit.ok) {
+    out << "; started from a fit with a1 held (" << r.anchor_fit.iterations << " iterations, "
+        << Fmt("%.2f", r.anchor_fit.seconds) << " s; torque constants x "
+        << Fmt("%.4g", r.anchor_fit.scale) << " to the file's b2)";
+  } else if (r.anchor_fit.used) {
+    out << "; " << r.anchor_fit.message << " (not used)";
   }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   out << "\n";

@@ -67,6 +67,10 @@ struct IdentifyOptions {
   FitOptions fit;
   InitKind init = InitKind::kParams;
   InitialEstimateOptions init_options;  // --init auto
+  // --init auto: smoothing width chosen by Identify (0.04 s, then 0.1 s when
+  // that fit fails or leaves s^2 > 1.2; the converged fit of lower cost is
+  // kept); false: init_options.smoothing_sigma as given.
+  bool init_smoothing_auto = true;
   bool auto_fix = false;
   int max_auto_fix_rounds = 3;
   double x0_window_seconds = 2.0;  // held-out logs: x0 fitted on this first part [s]
@@ -92,6 +96,19 @@ struct LogResidualTests {
   std::vector<ChannelResidualTest> channels;  // the log's fitted channels
 };
 
+// --init auto of a voltage model (identify.cc, AnchorAtPitchInertia): the
+// fit first held the torque scale at a1's computed start (b2 free), then
+// its estimate was rescaled to the file's b2 and the fit proper started there.
+struct AnchorFit {
+  bool used = false;        // tried (voltage model, --init auto, b2 held, a1 free, no d_v/d_h)
+  bool ok = false;          // converged; the fit proper started from its rescaled estimate
+  FitStatus status = FitStatus::kFailed;
+  int iterations = 0;
+  double seconds = 0;
+  double scale = 1;         // b2 (file) / b2 (anchored fit): the factor applied to the torque constants
+  std::string message;      // why it was not used (not ok)
+};
+
 struct IdentifyResult {
   bool ok = false;         // converged and valid (a diverged free run is reported, not a failure)
   std::string message;     // why not ok
@@ -102,6 +119,8 @@ struct IdentifyResult {
   // (speed_scale.h); init_estimate is its regression at the chosen scales.
   bool speed_scale_searched = false;
   SpeedScaleSearch speed_scale_search;
+  AnchorFit anchor_fit;    // --init auto of a voltage model
+  std::vector<double> init_smoothing_tried;  // --init auto, smoothing chosen: the widths tried [s]
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
   std::vector<int> auto_fixed;  // parameters fixed by --auto-fix (at their start value)

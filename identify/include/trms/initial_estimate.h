@@ -84,6 +84,7 @@ struct InitialEstimate {
   // a4, a5 split as in the parameter file (their sum at the logs' mean
   // pitch kept): the regression's a5 was below a quarter of the file's share.
   bool yaw_inertia_split_from_params = false;
+  double smoothing_sigma = 0;       // the smoothing used [s]
   size_t num_samples = 0;           // samples in the regression
   int iterations = 0;               // Levenberg-Marquardt iterations (both passes)
   double seconds = 0;               // wall time [s]
