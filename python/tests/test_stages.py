@@ -96,6 +96,10 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
      ["identify", "--prediction-horizon", "-1"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, residual_lags=0),
      ["identify", "--residual-lags", "0"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, init_smoothing=0),
+     ["identify", "--init-smoothing", "0"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, init_smoothing="wide"),
+     ["identify", "--init-smoothing", "wide"]),
     (lambda t, c: trms.validate(t, c, data("scenarios/fig4.yaml"), estimator=c),
      ["validate", "--estimator", "CONTROLLER"]),
 ])

@@ -45,9 +45,17 @@
 // Limits (measured, README "Fitting your rig's logs"): on noise-free
 // closed-loop logs the start is within 10 % in the pitch and tail-rotor
 // constants and within a factor 5 in the others; with 1 mrad noise on the
-// angles (and encoder quantisation) the weak scales of the yaw and main
-// rotor and the pitch's torque scale (b2 sin alpha_v with the pitch held
-// near one angle) come out far off and the fit from there fails.
+// angles (and encoder quantisation) the 0.04 s kernel leaves the rows
+// incoherent; a 0.1 s one gives coherent rows whose common scales are still
+// off, which Identify's anchor fit (a1 held, then rescaled to the file's b2;
+// identify.cc) and its choice of the smoothing (IdentifyOptions::
+// init_smoothing_auto) turn into the fit from the truth's optimum
+// (docs/identify.md).
+//
+// A yaw inertia split with a5 below a quarter of the file's share (the logs
+// hold the pitch near one angle: only a4 cos^2 + a5 there is determined) is
+// replaced by the file's split at the same value
+// (yaw_inertia_split_from_params).
 //
 // A free constant whose first-pass estimate ends on an open bound (an
 // inertia or thrust coefficient at ~0) restarts the second pass from the
