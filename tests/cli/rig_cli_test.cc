@@ -29,19 +29,6 @@ using trms::testing::TempDir;
 
 constexpr double kCount = 2 * M_PI / 2048;  // one encoder count [rad]
 
-// Every free constant x 100 or / 100, alternating (the inertias so that M
-// stays positive definite), as initial_estimate_test.cc's FarStart.
-Parameters Far(const Parameters& truth) {
-  Parameters p = truth;
-  int n = 0;
-  for (int i : ParameterSpec::Default(truth.structure).FreeIndices()) {
-    double f = (n++ % 2 == 0) ? 100.0 : 0.01;
-    if (i == kA1 || i == kA4 || i == kA5) f = 100.0;
-    if (i == kA2 || i == kA3 || i == kA6 || i == kA7 || i == kAh0) f = 0.01;
-    p[i] *= f;
-  }
-  return p;
-}
 
 TEST(RigCli, ClosedLoopEncoderLogsFitFromFarOffAndPredictTheHeldOutLog) {
 #if defined(TRMS_SANITIZED_TESTS)
@@ -50,7 +37,8 @@ TEST(RigCli, ClosedLoopEncoderLogsFitFromFarOffAndPredictTheHeldOutLog) {
   TempDir dir;
   const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
   SaveParameters(dir.File("truth.yaml"), truth);
-  SaveParameters(dir.File("far.yaml"), Far(truth));
+  SaveParameters(dir.File("far.yaml"),
+                 testing::FarStart(truth, ParameterSpec::Default(truth.structure)));
   // The hover LQR in volts: R = 100 kum^2, 100 kut^2 and the box
   // +-0.03 / kum, +-0.01 / kut V (data/controllers/unstable_lqr.yaml in volts).
   ControllerConfig c = DefaultControllerConfig();

@@ -13,6 +13,7 @@
 #include "test_util.h"
 #include "trms/care.h"
 #include "trms/excitation.h"
+#include "trms/fit.h"
 #include "trms/log.h"
 #include "trms/model.h"
 #include "trms/parameters.h"
@@ -37,6 +38,21 @@ inline Parameters UnstableRig() {
   return p;
 }
 inline constexpr double kHoverPitch = 0.6;
+
+// Every free constant x 100 or / 100 off the truth (alternating; the
+// inertias so that M stays positive definite: a1, a4, a5 up, a2, a3, a6, a7
+// down; ah0 down to stay in its domain): nobody's good start.
+inline Parameters FarStart(const Parameters& truth, const ParameterSpec& spec) {
+  Parameters p = truth;
+  int n = 0;
+  for (int i : spec.FreeIndices()) {
+    double f = (n++ % 2 == 0) ? 100.0 : 0.01;
+    if (i == kA1 || i == kA4 || i == kA5) f = 100.0;
+    if (i == kA2 || i == kA3 || i == kA6 || i == kA7 || i == kAh0) f = 0.01;
+    p[i] *= f;
+  }
+  return p;
+}
 
 // A closed-loop experiment: LQR state feedback at the hover (designed on the
 // true model, acting on the noisy measured state every 10 ms) plus an

@@ -32,20 +32,7 @@ Parameters VoltageRig() { return WithActuator(UnstableRig(), 0.018, 0.0036); }
 
 
 
-// Every free constant x 100 or / 100 off the truth (alternating; the
-// inertias so that M stays positive definite: a1, a4, a5 up, a2, a3, a6, a7
-// down; ah0 down to stay in its domain).
-Parameters FarStart(const Parameters& truth, const ParameterSpec& spec) {
-  Parameters p = truth;
-  int n = 0;
-  for (int i : spec.FreeIndices()) {
-    double f = (n++ % 2 == 0) ? 100.0 : 0.01;
-    if (i == kA1 || i == kA4 || i == kA5) f = 100.0;
-    if (i == kA2 || i == kA3 || i == kA6 || i == kA7 || i == kAh0) f = 0.01;
-    p[i] *= f;
-  }
-  return p;
-}
+using testing::FarStart;
 
 TEST(InitialEstimate, InitKindNames) {
   EXPECT_EQ(ParseInitKind("auto"), InitKind::kAuto);
