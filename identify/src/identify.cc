@@ -191,10 +191,6 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   return a;
 }
 
-}  // namespace
-
-namespace {
-
 IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
                             const std::vector<IdentifyLog>& validate, const Parameters& start,
                             const ParameterSpec& spec, const IdentifyOptions& options) {
