@@ -332,7 +332,7 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "Relative standard error above which a parameter is not determined")
       ->capture_default_str();
   sub->add_option("--x0-window", args->x0_window,
-                  "Held-out logs: fit the initial state on this first part [s]")
+                  "Held-out logs: fit the initial state on this first part [s] (with --fit-offsets: the offsets on the whole log, in windows this long)")
       ->capture_default_str();
   sub->add_option("--prediction-horizon", args->prediction_horizon,
                   "k-step validation: restart from the state estimated on the past S s every S s "

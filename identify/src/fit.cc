@@ -1674,29 +1674,58 @@ InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,
   std::vector<std::string> ignored;
   SetNoiseLevels(o, &one, &ignored);
   pl = one.front();
-  size_t k_end = 1;
-  while (k_end + 1 < log.size() && log.t[k_end] - log.t[0] < window_seconds) ++k_end;
-  pl.bounds = {0, k_end};
-  std::array<double, kNumParameters> scale{};
-  scale.fill(1.0);
-  const std::array<bool, kNumParameters> linear{};
-  const ThetaLayout layout = MakeLayout({}, p);  // every parameter a constant
-  SegmentData d = MakeSegment(pl, 0, o, scale, linear, layout);
-  d.measure_last = true;
-  d.continuity = false;
+  // Window boundaries: every window_seconds; the first window alone unless
+  // offsets are fitted, then the whole log (a remainder shorter than half a
+  // window joins the last one).
   std::vector<int> offset_channels;
   for (int c = 0; c < kNx; ++c) {
     if (o.fit_offsets[c] && pl.channels[c]) offset_channels.push_back(c);
   }
-  const SegmentStateFit fit = offset_channels.empty()
-                                  ? FitSegmentState(d, out.x0, 100)
-                                  : FitSegmentStateAndOffsets(d, out.x0, offset_channels, 100);
-  if (!fit.converged) {
-    out.message = "initial state fit on the first " + Fmt(log.t[k_end] - log.t[0]) +
-                  " s did not converge: " + fit.message;
+  pl.bounds = {0};
+  do {
+    const size_t k0 = pl.bounds.back();
+    size_t k = k0 + 1;
+    while (k + 1 < log.size() && log.t[k] - log.t[k0] < window_seconds) ++k;
+    pl.bounds.push_back(k);
+  } while (!offset_channels.empty() && pl.bounds.back() + 1 < log.size());
+  if (pl.bounds.size() > 2 &&
+      log.t.back() - log.t[pl.bounds[pl.bounds.size() - 2]] < 0.5 * window_seconds) {
+    pl.bounds.erase(pl.bounds.end() - 2);
+  }
+  std::array<double, kNumParameters> scale{};
+  scale.fill(1.0);
+  const std::array<bool, kNumParameters> linear{};
+  const ThetaLayout layout = MakeLayout({}, p);  // every parameter a constant
+  std::vector<SegmentData> windows;
+  std::vector<StateVector> starts;
+  for (size_t j = 0; j < pl.NumSegments(); ++j) {
+    SegmentData d = MakeSegment(pl, j, o, scale, linear, layout);
+    d.measure_last = j + 1 == pl.NumSegments();
+    d.continuity = false;
+    windows.push_back(d);
+    starts.push_back(guess[pl.bounds[j]]);
+  }
+  const double first_window = log.t[pl.bounds[1]] - log.t[0];
+  if (offset_channels.empty()) {
+    const SegmentStateFit fit = FitSegmentState(windows.front(), out.x0, 100);
+    if (!fit.converged) {
+      out.message = "initial state fit on the first " + Fmt(first_window) +
+                    " s did not converge: " + fit.message;
+      return out;
+    }
+    out.x0 = fit.x;
+    out.ok = true;
     return out;
   }
-  out.x0 = fit.x;
+  const MultiSegmentStateFit fit =
+      FitSegmentStatesAndOffsets(windows, starts, offset_channels, 100);
+  if (!fit.converged) {
+    out.message = "initial state and encoder offset fit on " + std::to_string(windows.size()) +
+                  " windows of " + Fmt(window_seconds) + " s did not converge: " + fit.message;
+    return out;
+  }
+  out.x0 = fit.x.front();
+  out.num_windows = static_cast<int>(windows.size());
   for (size_t j = 0; j < offset_channels.size(); ++j) {
     const int c = offset_channels[j];
     out.offset_fitted[c] = true;

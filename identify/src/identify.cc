@@ -348,11 +348,18 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
     }
     LogValidation v = ValidateOnLog(l.name, HeldOutLog(h), p, x0.x0, channels, options.simulator);
     v.held_out = true;
-    char buf[96];
+    char buf[160];
     bool offsets = false;
     for (int c = 0; c < kNx; ++c) offsets = offsets || x0.offset_fitted[c];
-    std::snprintf(buf, sizeof buf, "%s fitted on the first %g s (parameters fixed)",
-                  offsets ? "x0 and encoder offsets" : "x0", options.x0_window_seconds);
+    if (offsets) {
+      std::snprintf(buf, sizeof buf,
+                    "encoder offsets fitted on the whole log in %d windows of %g s, x0 on the "
+                    "first (parameters fixed)",
+                    x0.num_windows, options.x0_window_seconds);
+    } else {
+      std::snprintf(buf, sizeof buf, "x0 fitted on the first %g s (parameters fixed)",
+                    options.x0_window_seconds);
+    }
     v.x0_source = x0.ok ? buf : "first-row guess (x0 fit failed)";
     v.offset_fitted = x0.offset_fitted;
     v.offset = x0.offset;

@@ -1,9 +1,10 @@
 // FitSegmentState (trms/shooting.h): one small dense Ceres solve per call.
+#include <array>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <ceres/ceres.h>
-#include <Eigen/Cholesky>
 
 #include "trms/errors.h"
 #include "trms/shooting.h"
@@ -97,10 +98,11 @@ SegmentStateFit FitSegmentState(const SegmentData& data, const StateVector& gues
   return out;
 }
 
-SegmentStateFit FitSegmentStateAndOffsets(const SegmentData& data, const StateVector& guess,
-                                          const std::vector<int>& offset_channels,
-                                          int max_iterations) {
-  CheckStateOnly(data);
+MultiSegmentStateFit FitSegmentStatesAndOffsets(const std::vector<SegmentData>& segments,
+                                                const std::vector<StateVector>& guesses,
+                                                const std::vector<int>& offset_channels,
+                                                int max_iterations) {
+  TRMS_DEMAND(!segments.empty() && guesses.size() == segments.size());
   TRMS_DEMAND(!offset_channels.empty() &&
               offset_channels.size() <= static_cast<size_t>(kMaxOffsets));
   std::array<int, kNx> index;
@@ -108,54 +110,59 @@ SegmentStateFit FitSegmentStateAndOffsets(const SegmentData& data, const StateVe
   for (size_t j = 0; j < offset_channels.size(); ++j) {
     index[offset_channels[j]] = static_cast<int>(j);
   }
-  auto* cost = new ceres::AutoDiffCostFunction<StateOffsetFunctor, ceres::DYNAMIC, kNx, kMaxOffsets>(
-      new StateOffsetFunctor(data, index), data.NumMeasurementResiduals());
   ceres::Problem problem;
-  double x[kNx];
+  std::vector<std::array<double, kNx>> x(segments.size());
   double o[kMaxOffsets] = {0, 0};
-  for (int i = 0; i < kNx; ++i) x[i] = guess(i);
-  problem.AddResidualBlock(cost, nullptr, x, o);
+  int nr = 0;
+  for (size_t s = 0; s < segments.size(); ++s) {
+    CheckStateOnly(segments[s]);
+    for (int i = 0; i < kNx; ++i) x[s][static_cast<size_t>(i)] = guesses[s](i);
+    auto* cost =
+        new ceres::AutoDiffCostFunction<StateOffsetFunctor, ceres::DYNAMIC, kNx, kMaxOffsets>(
+            new StateOffsetFunctor(segments[s], index), segments[s].NumMeasurementResiduals());
+    problem.AddResidualBlock(cost, nullptr, x[s].data(), o);
+    nr += segments[s].NumMeasurementResiduals();
+  }
   if (offset_channels.size() < static_cast<size_t>(kMaxOffsets)) {
     problem.SetManifold(o, new ceres::SubsetManifold(kMaxOffsets, {kMaxOffsets - 1}));
   }
+  ceres::Solver::Options so = StateFitOptions(max_iterations);
+  // The window states are the Schur complement's eliminated blocks.
+  so.linear_solver_type = segments.size() > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
   ceres::Solver::Summary summary;
-  ceres::Solve(StateFitOptions(max_iterations), &problem, &summary);
-  SegmentStateFit out;
+  ceres::Solve(so, &problem, &summary);
+  MultiSegmentStateFit out;
   out.message = summary.message;
   out.converged = summary.termination_type == ceres::CONVERGENCE;
-  for (int i = 0; i < kNx; ++i) out.x(i) = x[i];
+  bool finite = true;
+  for (const auto& xs : x) {
+    StateVector v;
+    for (int i = 0; i < kNx; ++i) v(i) = xs[static_cast<size_t>(i)];
+    finite = finite && v.allFinite();
+    out.x.push_back(v);
+  }
   out.offsets.assign(o, o + offset_channels.size());
   out.improved = summary.termination_type != ceres::FAILURE &&
                  summary.final_cost <= summary.initial_cost && !summary.iterations.empty() &&
-                 out.x.allFinite();
-  // Standard errors: s^2 (J^T J)^-1 of (state, offsets) at the solution,
-  // s^2 the window's residual variance (its dof: residuals - unknowns).
-  const int nu = kNx + static_cast<int>(offset_channels.size());
-  const int nr = data.NumMeasurementResiduals();
-  std::vector<double> r(static_cast<size_t>(nr));
-  std::vector<double> jx(static_cast<size_t>(nr) * kNx), jo(static_cast<size_t>(nr) * kMaxOffsets);
-  const double* params[2] = {x, o};
-  double* jac[2] = {jx.data(), jo.data()};
-  if (nr > nu && cost->Evaluate(params, r.data(), jac)) {
-    Eigen::MatrixXd J(nr, nu);
-    double ss = 0;
-    for (int k = 0; k < nr; ++k) {
-      ss += r[k] * r[k];
-      for (int i = 0; i < kNx; ++i) J(k, i) = jx[k * kNx + i];
-      for (int j = 0; j < nu - kNx; ++j) J(k, kNx + j) = jo[k * kMaxOffsets + j];
-    }
-    const Eigen::MatrixXd F = J.transpose() * J;
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(F);
-    if (ldlt.info() == Eigen::Success && ldlt.isPositive() && ldlt.rcond() > 1e-12) {
-      const Eigen::MatrixXd C = ldlt.solve(Eigen::MatrixXd::Identity(nu, nu)) * (ss / (nr - nu));
-      for (int j = 0; j < nu - kNx; ++j) {
-        const double v = C(kNx + j, kNx + j);
-        out.offset_std_errors.push_back(v > 0 && std::isfinite(v) ? std::sqrt(v) : NAN);
+                 finite;
+  // Standard errors: the offsets' block of s^2 (J^T J)^-1 over every
+  // unknown (the window states' uncertainty included), s^2 the residual
+  // variance (dof: residuals - unknowns).
+  const int nu = kNx * static_cast<int>(segments.size()) + static_cast<int>(offset_channels.size());
+  out.offset_std_errors.assign(offset_channels.size(), NAN);
+  if (nr > nu) {
+    ceres::Covariance::Options co;
+    ceres::Covariance covariance(co);
+    const std::vector<std::pair<const double*, const double*>> block = {{o, o}};
+    double c[kMaxOffsets * kMaxOffsets];
+    if (covariance.Compute(block, &problem) &&
+        covariance.GetCovarianceBlockInTangentSpace(o, o, c)) {
+      const double s2 = 2 * summary.final_cost / (nr - nu);
+      for (size_t j = 0; j < offset_channels.size(); ++j) {
+        const double v = c[j * offset_channels.size() + j] * s2;
+        out.offset_std_errors[j] = v > 0 && std::isfinite(v) ? std::sqrt(v) : NAN;
       }
     }
-  }
-  if (out.offset_std_errors.size() != offset_channels.size()) {
-    out.offset_std_errors.assign(offset_channels.size(), NAN);
   }
   return out;
 }

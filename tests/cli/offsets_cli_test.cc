@@ -73,7 +73,7 @@ TEST(OffsetsCli, ReportHasTheOffsetsWithTheirErrors) {
   const auto& ov = jv.at("offsets").at("v.csv").at("alpha_v");
   EXPECT_TRUE(ov.at("held_out").get<bool>());
   EXPECT_FALSE(jv.at("offsets").at("a.csv").at("alpha_v").at("held_out").get<bool>());
-  EXPECT_THAT(ov.at("estimated_on").get<std::string>(), HasSubstr("encoder offsets fitted on the first 2 s"));
+  EXPECT_THAT(ov.at("estimated_on").get<std::string>(), HasSubstr("encoder offsets fitted on the whole log in "));
   // Its std error is conditional on the fitted parameters, whose own errors
   // shift it further (measured: 0.0418 +- 9.5e-05 with a1, b1, b2, kfv, Bv fitted
   // on the two 4 s logs): checked against the encoder zero to 5 mrad.

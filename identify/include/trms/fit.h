@@ -351,15 +351,23 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p);
 // a least-squares fit of x0 alone on the first `window_seconds` of the log (one
 // shooting segment, the channels and noise levels of `options`). With
 // `options.fit_offsets` on a channel the log measures, that channel's encoder
-// offset (y_logged = x + offset) is fitted with x0 on the same window: a
-// held-out log has its own arbitrary encoder zero.
+// offset (y_logged = x + offset) is fitted as well: a held-out log has its
+// own arbitrary encoder zero. The offsets are constants of the whole log, and
+// a first window alone does not pin them when the log lacks the rates and
+// rotor speeds (a yaw offset then trades against the tail rotor's start: an
+// angles-only held-out log's alpha_h offset came out 0.11 rad off from 2 s);
+// so the whole log is cut into windows of `window_seconds`, each with its
+// own initial state (no continuity: a free run of each window only, which an
+// unstable plant allows), and the offsets are fitted on all of them at once
+// (FitSegmentStatesAndOffsets); x0 is the first window's state.
 struct InitialStateEstimate {
   StateVector x0 = StateVector::Zero();
   bool ok = false;
   std::string message;
   std::array<bool, kNx> offset_fitted{};
   std::array<double, kNx> offset{};            // [rad]
-  std::array<double, kNx> offset_std_error{};  // [rad]; NaN: not determined on the window
+  std::array<double, kNx> offset_std_error{};  // [rad]; NaN: not determined on the windows
+  int num_windows = 1;                         // windows of the fit
 };
 InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,
                                           double window_seconds, const FitOptions& options);

@@ -28,8 +28,9 @@
 //    then reports the yaw offsets (and ah0) as not determined (no standard
 //    error); only differences between logs are. Fix ah0 to determine them
 //    through the cable (poorly when Cc is small).
-//  * Held-out (`--validate`) logs: their offsets are fitted with their x0 on
-//    the x0 window, parameters fixed (EstimateInitialState, fit.h), and their
+//  * Held-out (`--validate`) logs: their offsets are fitted on the whole log
+//    in x0-window-long windows with a state each, parameters fixed
+//    (EstimateInitialState, fit.h), and their
 //    validation uses y - offset; the std errors are conditional on the fitted
 //    parameters. Training logs are validated on the offset-corrected data.
 //

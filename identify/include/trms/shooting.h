@@ -216,20 +216,31 @@ struct SegmentStateFit {
   bool converged = false;  // Ceres reports CONVERGENCE
   bool improved = false;   // no FAILURE, at least one iteration, cost not above the start's
   std::string message;     // Ceres' summary message
-  // FitSegmentStateAndOffsets only: the offsets [rad] and their standard
-  // errors (NaN where not determined), in the order of its channels.
-  std::vector<double> offsets, offset_std_errors;
 };
 SegmentStateFit FitSegmentState(const SegmentData& data, const StateVector& guess,
                                 int max_iterations);
 
-// The same fit with one encoder offset per listed channel (alpha_v and/or
-// alpha_h; y_logged = x + offset, offsets.h) as further unknowns, started at
-// 0: a held-out log's arbitrary encoder zero (EstimateInitialState). The
-// standard errors are s^2 (J^T J)^-1 at the solution, s^2 the residual
-// variance of the window.
-SegmentStateFit FitSegmentStateAndOffsets(const SegmentData& data, const StateVector& guess,
-                                          const std::vector<int>& offset_channels,
-                                          int max_iterations);
+// The same fit on several windows of one log at once, one initial state per
+// window (no continuity between them), with one encoder offset per listed
+// channel (alpha_v and/or alpha_h; y_logged = x + offset, offsets.h) shared by
+// all windows, started at 0: a held-out log's arbitrary encoder zero
+// (EstimateInitialState). Windows short enough for a free run of the
+// parameters fixed let the whole log pin the offsets even when the plant is
+// open-loop unstable, and without rates or rotor speeds in the log. The
+// standard errors are the offsets' block of s^2 (J^T J)^-1 over all unknowns
+// (ceres::Covariance), s^2 the residual variance.
+struct MultiSegmentStateFit {
+  std::vector<StateVector> x;  // per window: the solved initial state
+  bool converged = false;      // Ceres reports CONVERGENCE
+  bool improved = false;       // no FAILURE, at least one iteration, cost not above the start's
+  std::string message;         // Ceres' summary message
+  // The offsets [rad] and their standard errors (NaN where not determined),
+  // in the order of the channels.
+  std::vector<double> offsets, offset_std_errors;
+};
+MultiSegmentStateFit FitSegmentStatesAndOffsets(const std::vector<SegmentData>& segments,
+                                                const std::vector<StateVector>& guesses,
+                                                const std::vector<int>& offset_channels,
+                                                int max_iterations);
 
 }  // namespace trms
