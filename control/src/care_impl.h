@@ -18,6 +18,7 @@
 #include <Eigen/SVD>
 
 #include "lapack.h"
+#include "position_rows.h"
 #include "trms/errors.h"
 
 namespace trms {
@@ -431,14 +432,6 @@ bool SolveLyapunovElimination(Ws& ws) {
 // times the off-diagonal entries of X, and each equation of an off-diagonal
 // entry of the full equation times sqrt(2).
 template <class Ws>
-bool HasPositionRows(const Ws& ws) {
-  for (int j = 0; j < Ws::kN; ++j) {
-    if (ws.Ac(0, j) != (j == 2 ? 1.0 : 0.0) || ws.Ac(1, j) != (j == 3 ? 1.0 : 0.0)) return false;
-  }
-  return true;
-}
-
-template <class Ws>
 bool SolveLyapunovSecondOrder(Ws& ws) {
   constexpr int n = Ws::kN;
   static_assert(Ws::kS != kDyn && n >= 4, "the second-order solve is for fixed n >= 4");
@@ -636,7 +629,7 @@ template <class Ws>
 bool SolveLyapunov(Ws& ws) {
   if constexpr (Ws::kS != kDyn) {
     if constexpr (Ws::kN >= 4) {
-      if (HasPositionRows(ws)) return SolveLyapunovSecondOrder(ws);
+      if (HasPositionRows(ws.Ac)) return SolveLyapunovSecondOrder(ws);
     }
     return SolveLyapunovElimination(ws);
   } else {

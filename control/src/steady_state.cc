@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "position_rows.h"
+
 namespace trms {
 
 namespace {
@@ -50,8 +52,7 @@ double SteadyStateMatrix::Factorize(const StateMatrix& A, const InputMatrix& B) 
   rcond_ = 0;
   structured_ = false;
   if (!Equilibrate()) return rcond_;
-  const bool position_rows = (A.topRows<kNy>() - StateMatrix::Identity().middleRows<kNy>(kNy)).isZero(0) &&
-                             B.topRows<kNy>().isZero(0);
+  const bool position_rows = HasPositionRows(A) && B.topRows<kNy>().isZero(0);
   structured_ = path_ == Path::kAuto && position_rows;
   const double rc = structured_ ? FactorizeStructured() : FactorizeGeneral();
   rcond_ = std::isfinite(rc) ? rc : 0.0;

@@ -25,8 +25,9 @@ json Num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 // offsets.<log>.<channel> = {value, std_error (null: not determined),
 // determined, held_out} [rad], for the logs with fitted encoder offsets
 // (offsets.h): the training logs' from the fit, the held-out logs' fitted
-// with their x0 on the x0 window (EstimateInitialState, fit.h), their std
-// error conditional on the fitted parameters.
+// on the whole log in x0-window-long windows with a state each
+// (EstimateInitialState, fit.h), their std error conditional on the fitted
+// parameters.
 json OffsetsJson(const IdentifyResult& r) {
   json out = json::object();
   for (const LogEstimate& le : r.fit.logs) {
@@ -512,8 +513,9 @@ std::string OffsetsSummary(const FitResult& fit) {
 // The offsets' table (a Markdown table in the text summary).
 std::string OffsetsTable(const IdentifyResult& r) {
   std::ostringstream out;
-  out << "\nencoder offsets [rad] (y_logged = x + offset; a held-out log's fitted with its x0 on "
-         "the x0 window, parameters fixed, its std error conditional on them):\n"
+  out << "\nencoder offsets [rad] (y_logged = x + offset; a held-out log's fitted on the whole "
+         "log in --x0-window windows with a state each, parameters fixed, its std error "
+         "conditional on them):\n"
       << "| log | channel | offset | std error |\n|---|---|---|---|\n";
   auto row = [&](const std::string& log, int c, double value, bool determined, double se) {
     out << "| " << log << " | " << StateName(c) << " | " << Fmt("%.6g", value) << " | "

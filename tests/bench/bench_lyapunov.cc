@@ -91,7 +91,7 @@ void BM_LyapunovSolve6SecondOrder(benchmark::State& state) {
   LyapunovBenchmark<&trms::care_detail::SolveLyapunovSecondOrder<Workspace>>(state);
   auto ws = std::make_unique<Workspace>();
   ws->Ac = Fig4LastSample().Ac;
-  state.counters["second_order"] = trms::care_detail::HasPositionRows(*ws) ? 1 : 0;
+  state.counters["second_order"] = trms::HasPositionRows(ws->Ac) ? 1 : 0;
 }
 BENCHMARK(BM_LyapunovSolve6SecondOrder);
 

@@ -33,7 +33,7 @@ void ExpectSecondOrderSolves(const Eigen::Matrix<double, 6, 6>& Ac,
   Ws elimination, reduced;
   elimination.Ac = reduced.Ac = Ac;
   elimination.W = reduced.W = W;
-  ASSERT_TRUE(HasPositionRows(reduced));
+  ASSERT_TRUE(HasPositionRows(reduced.Ac));
   ASSERT_TRUE(SolveLyapunovElimination(elimination));
   ASSERT_TRUE(SolveLyapunovSecondOrder(reduced));
   ExpectSolution<6>(Ac, W, reduced.X, elimination.X);
@@ -66,9 +66,9 @@ TEST(FixedLyapunov, SolveLyapunovTakesTheSecondOrderSolveOnlyForItsStructure) {
   Ws ws;
   ws.Ac = WithPositionRows(Random(rng));
   ws.W = G * G.transpose();
-  EXPECT_TRUE(HasPositionRows(ws));
+  EXPECT_TRUE(HasPositionRows(ws.Ac));
   ws.Ac(1, 0) = 1e-300;  // no longer a unit row: the full elimination
-  EXPECT_FALSE(HasPositionRows(ws));
+  EXPECT_FALSE(HasPositionRows(ws.Ac));
   ASSERT_TRUE(SolveLyapunov(ws));
   const double scale = 2 * ws.Ac.norm() * ws.X.norm() + ws.W.norm();
   EXPECT_LE((ws.Ac.transpose() * ws.X + ws.X * ws.Ac + ws.W).norm(), 1e-14 * scale);
