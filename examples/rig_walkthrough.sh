@@ -54,10 +54,12 @@ run V prbs 3 0.011 0.044
   --fit-offsets alpha_v,alpha_h --threads 2 --quiet \
   --out "$OUT/fit.yaml" --report "$OUT/fit.json" --plots "$OUT/fit_plots"
 
-# 3. The voltage controller tuned on the fitted model, 4. validated on the rig.
+# 3. The voltage controller tuned on the fitted model, robustly (every candidate also
+#    scored on two plants with the constants +-15 % off: tuned on the nominal fit alone,
+#    --nominal, the controller diverged on the rig in fig4), 4. validated on the rig.
 "$T" tune --model "$OUT/fit.yaml" --controller data/controllers/voltage.yaml \
   --scenario data/scenarios/fig4.yaml --scenario data/scenarios/fig5.yaml \
-  --budget 300 --seed 1 --nominal --quiet --out "$OUT/tuned.yaml" --report "$OUT/tune.json"
+  --budget 300 --seed 1 --quiet --out "$OUT/tuned.yaml" --report "$OUT/tune.json"
 "$T" validate --model "$OUT/fit.yaml" --plant "$OUT/rig_truth.yaml" --controller "$OUT/tuned.yaml" \
   --scenario data/scenarios/fig4.yaml --scenario data/scenarios/fig5.yaml \
   --out "$OUT/validate"

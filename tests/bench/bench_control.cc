@@ -195,10 +195,6 @@ void BM_ClosedLoopFig4LqrHoverCvode(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopFig4LqrHoverCvode)->Unit(benchmark::kMillisecond);
 
-}  // namespace
-
-namespace {
-
 // Step 3 alone: F = [A B; C 0] factorised at a tracking state of the fig4
 // loop's model (its linearisation at the 0.1, 0.2 rad equilibrium, rates
 // added), then one solve. BM_SteadyStateStructured is the controller's path
