@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "closed_loop_log.h"
 #include "test_util.h"
 #include "trms/errors.h"
 #include "trms/experiment.h"
@@ -294,6 +295,35 @@ TEST(HeldOutOffsets, TheInitialStateFitRecoversAPitchOffset) {
   ASSERT_TRUE(plain.ok) << plain.message;
   for (int c = 0; c < kNx; ++c) EXPECT_FALSE(plain.offset_fitted[c]);
   EXPECT_GT(std::abs(plain.x0(kAlphaV) - clean.x[0](kAlphaV)), 0.005);  // measured 0.0136
+}
+
+// An angles-only held-out log of an open-loop-unstable rig in closed loop,
+// with its own encoder zero on both angles. Without rates or rotor speeds
+// a first window alone does not pin the zero (a yaw offset trades against
+// the tail rotor's start: 0.11 rad off on the 40 s logs of docs/identify.md);
+// the 2 s windows over the whole log, with a state each, do.
+TEST(HeldOutOffsets, AnAnglesOnlyLogsZeroComesFromTheWholeLog) {
+  const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
+  Log log =
+      testing::ClosedLoopLog(truth, ExcitationType::kPrbs, 3, 40.0, 0.001, "alpha_v,alpha_h");
+  const double zero[2] = {0.011, 0.044};
+  for (StateVector& x : log.x) {
+    for (int c = 0; c < 2; ++c) x(c) += zero[c];
+  }
+  FitOptions o;
+  o.noise_sigma = {1e-3, 1e-3, 1e-2, 1e-2, 1e-1, 1e-1};
+  o.fit_offsets = ParseOffsetChannels("alpha_v,alpha_h");
+  const InitialStateEstimate e = EstimateInitialState(log, truth, 2.0, o);
+  ASSERT_TRUE(e.ok) << e.message;
+  EXPECT_EQ(e.num_windows, 20);
+  for (int c = 0; c < 2; ++c) {
+    ASSERT_TRUE(e.offset_fitted[c]);
+    const double se = e.offset_std_error[c];
+    std::printf("[ offsets ] angles-only held-out %s offset %.5f +- %.2g (truth %.3f)\n",
+                StateName(c), e.offset[c], se, zero[c]);
+    ASSERT_TRUE(std::isfinite(se) && se > 0 && se < 0.005) << se;
+    EXPECT_LE(std::abs(e.offset[c] - zero[c]), 3 * se) << StateName(c);
+  }
 }
 
 TEST(FitOffsets, OnlyEncoderAnglesAreValidOptions) {
