@@ -134,17 +134,12 @@ MultiSegmentStateFit FitSegmentStatesAndOffsets(const std::vector<SegmentData>& 
   MultiSegmentStateFit out;
   out.message = summary.message;
   out.converged = summary.termination_type == ceres::CONVERGENCE;
-  bool finite = true;
   for (const auto& xs : x) {
     StateVector v;
     for (int i = 0; i < kNx; ++i) v(i) = xs[static_cast<size_t>(i)];
-    finite = finite && v.allFinite();
     out.x.push_back(v);
   }
   out.offsets.assign(o, o + offset_channels.size());
-  out.improved = summary.termination_type != ceres::FAILURE &&
-                 summary.final_cost <= summary.initial_cost && !summary.iterations.empty() &&
-                 finite;
   // Standard errors: the offsets' block of s^2 (J^T J)^-1 over every
   // unknown (the window states' uncertainty included), s^2 the residual
   // variance (dof: residuals - unknowns).

@@ -232,7 +232,6 @@ SegmentStateFit FitSegmentState(const SegmentData& data, const StateVector& gues
 struct MultiSegmentStateFit {
   std::vector<StateVector> x;  // per window: the solved initial state
   bool converged = false;      // Ceres reports CONVERGENCE
-  bool improved = false;       // no FAILURE, at least one iteration, cost not above the start's
   std::string message;         // Ceres' summary message
   // The offsets [rad] and their standard errors (NaN where not determined),
   // in the order of the channels.
