@@ -116,6 +116,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.fit.loss_scale = a.loss_scale;
   o.fit.linear_solver = ParseLinearSolver(a.linear_solver);
   o.fit.identifiability_threshold = a.threshold;
+  o.fit.loose_continuity_ratio = a.loose_continuity;
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   ParseQuantization(a.quantization, &o.fit.quantization);
@@ -124,6 +125,9 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   if (!a.channels.empty()) {
     o.fit.use_channel = ParseStateColumns(a.channels, "use_channel");
     o.fit.channels_explicit = true;
+  }
+  if (!a.first_stage_fix.empty()) {
+    o.fit.first_stage_hold = ParameterList("--first-stage-fix", a.first_stage_fix);
   }
   o.init = ParseInitKind(a.init);
   o.init_smoothing_auto = a.init_smoothing == "auto";
@@ -280,6 +284,15 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                               "model adds kum,kut and holds b2; and the *_neg keys INIT has)");
   free->excludes(fix);
   fix->excludes(free);
+  sub->add_option("--first-stage-fix", args->first_stage_fix,
+                  "Comma-separated free parameters held at their start in a first stage, then "
+                  "freed from its result (segment states carried over), e.g. the couplings "
+                  "a2,a3,ktm,ktt,kg of a poor start (docs/identify.md)");
+  sub->add_option("--loose-continuity", args->loose_continuity,
+                  "Fit first with the continuity defects weighted RATIO x the noise (1: as the "
+                  "measurements), then from there with the default 0.01: widens the basin of "
+                  "logs that miss states (angles-only); 0: off (docs/identify.md)")
+      ->check(CLI::Range(0.0, 100.0));
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "
                   "repeatable");

@@ -23,14 +23,14 @@ namespace trms::app {
 
 // The flags of `trms identify` (defaults as on the command line).
 struct IdentifyArgs {
-  std::string params, free, fix, loss = "none", linear_solver = "sparse_schur", channels;
+  std::string params, free, fix, first_stage_fix, loss = "none", linear_solver = "sparse_schur", channels;
   std::string out, report, plots;
   std::string map;  // MAT files' column mapping (trms/mat_log.h)
   std::vector<std::string> logs, validate, bounds, noise, quantization;
   std::string init = "params";  // --init auto|params
   std::string fit_offsets;      // --fit-offsets alpha_v,alpha_h (offsets.h)
   std::string fit_speed_scale;  // --fit-speed-scale omega_m,omega_t (speed_scale.h)
-  double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0,
+  double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0, loose_continuity = 0,
          prediction_horizon = 1.0;
   std::string init_smoothing = "auto";  // --init-smoothing SECONDS|auto
   int substeps = 1, threads = 1, max_iterations = 100, auto_fix_rounds = 3, residual_lags = 25;

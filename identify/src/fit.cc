@@ -103,7 +103,13 @@ void SetFreeList(const std::string& flag, const std::string& list, ParameterSpec
 }
 
 void SetFixList(const std::string& flag, const std::string& list, ParameterSpec* spec) {
-  for (const std::string& name : SplitList(list)) spec->free[ParameterByName(flag, name)] = false;
+  for (int i : ParameterList(flag, list)) spec->free[i] = false;
+}
+
+std::vector<int> ParameterList(const std::string& flag, const std::string& list) {
+  std::vector<int> out;
+  for (const std::string& name : SplitList(list)) out.push_back(ParameterByName(flag, name));
+  return out;
 }
 
 void ApplyBound(const std::string& text, ParameterSpec* spec) {
@@ -210,8 +216,14 @@ bool FitOptions::IsValid(std::string* why) const {
     if (!(std::isfinite(speed_scale_start[i]) && speed_scale_start[i] >= 0))
       return fail(std::string("`speed_scale_start` of ") + StateName(i) + " must be >= 0");
   }
+  for (int i : first_stage_hold) {
+    if (i < 0 || i >= kNumParameters) return fail("`first_stage_hold`: no parameter " + std::to_string(i));
+  }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
+  if (!(loose_continuity_ratio == 0 ||
+        (loose_continuity_ratio >= continuity_sigma_ratio && loose_continuity_ratio <= 100)))
+    return fail("loose continuity ratio must be 0 (off) or in [continuity sigma ratio, 100]");
   if (!(identifiability_threshold > 0 && std::isfinite(identifiability_threshold)))
     return fail("identifiability threshold must be > 0");
   if (!(rank_tolerance > 0 && rank_tolerance < 1)) return fail("rank tolerance must be in (0, 1)");
@@ -357,7 +369,9 @@ struct PreparedLog {
   std::array<bool, kNx> channels{};
   std::array<double, kNx> sigma{};
   std::array<bool, kNx> estimated{};
-  std::array<double, kNx> sigma_continuity{};
+  // Continuity level per state before FitOptions::continuity_sigma_ratio:
+  // the channel's noise level, or the typical one of an unmeasured state.
+  std::array<double, kNx> continuity_level{};
   std::vector<size_t> bounds;  // segment boundaries b_0 = 0 < ... < b_S = n - 1
   std::vector<double> states;  // 6 per segment (Ceres parameter blocks)
   std::vector<int> offset_channels;  // encoder offsets (offsets.h), in this order
@@ -498,7 +512,7 @@ void SetNoiseLevels(const FitOptions& o, std::vector<PreparedLog>* logs,
   }
   for (PreparedLog& pl : *logs) {
     for (int c = 0; c < kNx; ++c) {
-      pl.sigma_continuity[c] = o.continuity_sigma_ratio * (pl.channels[c] ? pl.sigma[c] : ref[c]);
+      pl.continuity_level[c] = pl.channels[c] ? pl.sigma[c] : ref[c];
     }
   }
 }
@@ -719,7 +733,7 @@ SegmentData MakeSegment(const PreparedLog& pl, size_t j, const FitOptions& o,
       d.channels[d.num_channels++] = c;
       d.inv_sigma[c] = 1.0 / pl.sigma[c];
     }
-    d.inv_sigma_continuity[c] = 1.0 / pl.sigma_continuity[c];
+    d.inv_sigma_continuity[c] = 1.0 / (o.continuity_sigma_ratio * pl.continuity_level[c]);
   }
   d.substeps = o.substeps;
   d.loss = o.loss;
@@ -1023,8 +1037,12 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
   const ThetaLayout& layout = fp->layout;
   double* theta = fp->theta.data();
   problem.AddParameterBlock(theta, layout.size);
-  if (!layout.constant_slots.empty()) {
-    problem.SetManifold(theta, new ceres::SubsetManifold(layout.size, layout.constant_slots));
+  std::vector<int> constant_slots = layout.constant_slots;
+  for (int i : stage.first_stage_hold) {
+    if (layout.slot[i] >= 0) constant_slots.push_back(layout.slot[i]);
+  }
+  if (!constant_slots.empty()) {
+    problem.SetManifold(theta, new ceres::SubsetManifold(layout.size, constant_slots));
   }
   for (int i : res.free) {
     const int k = layout.slot[i];
@@ -1132,20 +1150,34 @@ ceres::Solver::Options SolverOptions(const FitOptions& o) {
   return so;
 }
 
-// Solve: Levenberg-Marquardt in one or two stages. Fills res->solver; returns
-// the last stage's summary.
+// Solve: Levenberg-Marquardt in one to three stages. Fills res->solver;
+// returns the last stage's summary.
 ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, FitProblem* fp,
                                 FitResult* res) {
   ceres::Solver::Options so = SolverOptions(o);
   // A robust loss flattens the cost of the large residuals of a poor start,
   // where the iterations then stall: the first stage fits by least squares,
   // the second with the loss from there.
+  // With FitOptions::first_stage_hold, a least-squares stage with those held
+  // comes first; the later stages free them. With loose_continuity_ratio, the
+  // least-squares stages before the last weight the continuity loosely.
   std::vector<FitOptions> stages;
+  bool any_held = false;
+  for (int i : o.first_stage_hold) any_held = any_held || fp->layout.slot[i] >= 0;
+  const bool loose = o.loose_continuity_ratio > 0;
+  FitOptions least_squares = o;
+  least_squares.loss = LossType::kNone;
+  if (loose) least_squares.continuity_sigma_ratio = o.loose_continuity_ratio;
+  if (any_held) stages.push_back(least_squares);
+  least_squares.first_stage_hold.clear();
+  if (loose) stages.push_back(least_squares);
+  FitOptions last = o;
+  last.first_stage_hold.clear();
   if (o.loss != LossType::kNone) {
-    stages.push_back(o);
+    stages.push_back(last);
     stages.back().loss = LossType::kNone;
   }
-  stages.push_back(o);
+  stages.push_back(last);
   ceres::Solver::Summary summary;
   bool stopped_statistically = false;
   int iterations = 0;
@@ -1165,7 +1197,12 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
     stopped_statistically = callback.stopped();
     const bool converged = summary.termination_type == ceres::CONVERGENCE ||
                            summary.termination_type == ceres::USER_SUCCESS;
-    if (!converged) break;
+    // A preparatory stage that stalls still hands its states on: what the
+    // next stage frees or tightens may be what it lacked.
+    const bool preparatory = k + 1 < stages.size() &&
+                             summary.termination_type == ceres::NO_CONVERGENCE &&
+                             iterations < o.max_iterations;
+    if (!converged && !preparatory) break;
   }
 
   res->solver.iterations = iterations;

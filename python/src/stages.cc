@@ -223,8 +223,10 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   Options o("identify", kwargs);
   o.GetList("free", &a.free);
   o.GetList("fix", &a.fix);
+  o.GetList("first_stage_fix", &a.first_stage_fix);
   o.GetRepeated("bound", &a.bounds);
   o.Get("segment", &a.segment);
+  o.Get("loose_continuity", &a.loose_continuity);
   o.GetInt("substeps", &a.substeps);
   o.GetInt("threads", &a.threads);
   o.GetInt("max_iterations", &a.max_iterations);

@@ -225,6 +225,8 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   for (int c = 0; c < kNx; ++c) {
     if (fo.quantization[c] > 0) quant[StateName(c)] = fo.quantization[c];
   }
+  json first_stage_hold = json::array();
+  for (int i : fo.first_stage_hold) first_stage_hold.push_back(ParameterTable()[i].name);
   j["options"] = {{"segment_seconds", fo.segment_seconds},
                   {"substeps", fo.substeps},
                   {"threads", fo.num_threads},
@@ -235,6 +237,8 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"noise", noise},
                   {"quantization", quant},
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
+                  {"loose_continuity_ratio", fo.loose_continuity_ratio},
+                  {"first_stage_hold", first_stage_hold},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
                   {"x0_window_seconds", options.x0_window_seconds},

@@ -128,6 +128,9 @@ struct ParameterSpec {
 // name or eps_f (a model setting, never fitted).
 void SetFreeList(const std::string& flag, const std::string& list, ParameterSpec* spec);
 void SetFixList(const std::string& flag, const std::string& list, ParameterSpec* spec);
+// The parameter indices of a comma-separated list of names (InputError naming
+// `flag` for an unknown one).
+std::vector<int> ParameterList(const std::string& flag, const std::string& list);
 // "name=lo:hi" (either side may be empty: keep that bound). Bounds may narrow
 // the physical domain, not widen it (a value outside it is not a TRMS).
 void ApplyBound(const std::string& text, ParameterSpec* spec);
@@ -194,7 +197,19 @@ struct FitOptions {
   // logged unit.
   std::array<bool, kNx> fit_speed_scale{};
   std::array<double, kNx> speed_scale_start{};
+  // Free parameters held at their start in a first stage (a least-squares
+  // fit of the others), then freed from there with the segment states the
+  // first stage found: the coupling terms of a poor start otherwise pull the
+  // main terms into a local minimum (docs/identify.md, "A first stage with
+  // the couplings held"). Empty: one stage.
+  std::vector<int> first_stage_hold;
   double continuity_sigma_ratio = 0.01;    // sigma^cont = ratio * sigma
+  // > 0: the stages before the last weight the continuity defects with this
+  // ratio instead (1: as loosely as the measurements), the last stage with
+  // continuity_sigma_ratio: a continuation that widens the basin of a fit
+  // whose logs miss states (angles-only logs: with stiff continuity the
+  // iterations creep; docs/identify.md). 0: off.
+  double loose_continuity_ratio = 0;
   double identifiability_threshold = 0.5;  // relative std error above: not determined
   double rank_tolerance = 1e-8;            // sigma_k / sigma_max below: exact null direction
   std::function<void(const FitIteration&)> progress;  // may be empty
