@@ -292,7 +292,7 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "Fit first with the continuity defects weighted RATIO x the noise (1: as the "
                   "measurements), then from there with the default 0.01: widens the basin of "
                   "logs that miss states (angles-only); 0: off (docs/identify.md)")
-      ->check(CLI::Range(0.0, 100.0));
+      ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "
                   "repeatable");
@@ -302,7 +302,8 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--threads", args->threads, "Threads (Ceres evaluation, linear solver, covariance)")
       ->capture_default_str();
   sub->add_option("--max-iterations", args->max_iterations,
-                  "Levenberg-Marquardt iterations; reaching the limit is a failed fit")
+                  "Levenberg-Marquardt iterations per stage (--loss, --loose-continuity and "
+                  "--first-stage-fix add stages); reaching the limit in the last is a failed fit")
       ->capture_default_str();
   sub->add_option("--loss", args->loss, "Robust loss per sample: none|huber|cauchy")
       ->capture_default_str();
@@ -328,8 +329,11 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_option("--init", args->init,
                   "Start of the free constants: params (the --params file's values) or auto "
-                  "(computed from the logs by equation error; needs omega_m, omega_t in every "
-                  "log; fixed constants, bounds and the model structure still come from --params)")
+                  "(computed from the logs by equation error; a log without omega_m, omega_t "
+                  "gets them from the rotor equations, and the fit then runs the continuation of "
+                  "--loose-continuity 1 --first-stage-fix a2,a3,ktm,ktt,kg,a6,a7 with >= 500 "
+                  "iterations a stage: not robust yet, docs/identify.md; fixed constants, bounds "
+                  "and the model structure still come from --params)")
       ->capture_default_str();
   sub->add_option("--init-smoothing", args->init_smoothing,
                   "--init auto: width (standard deviation) of the Gaussian kernel that smooths "

@@ -222,8 +222,8 @@ bool FitOptions::IsValid(std::string* why) const {
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
   if (!(loose_continuity_ratio == 0 ||
-        (loose_continuity_ratio >= continuity_sigma_ratio && loose_continuity_ratio <= 100)))
-    return fail("loose continuity ratio must be 0 (off) or in [continuity sigma ratio, 100]");
+        (loose_continuity_ratio >= continuity_sigma_ratio && loose_continuity_ratio <= 1)))
+    return fail("loose continuity ratio must be 0 (off) or in [continuity sigma ratio, 1]");
   if (!(identifiability_threshold > 0 && std::isfinite(identifiability_threshold)))
     return fail("identifiability threshold must be > 0");
   if (!(rank_tolerance > 0 && rank_tolerance < 1)) return fail("rank tolerance must be in (0, 1)");
@@ -1041,6 +1041,7 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
   for (int i : stage.first_stage_hold) {
     if (layout.slot[i] >= 0) constant_slots.push_back(layout.slot[i]);
   }
+
   if (!constant_slots.empty()) {
     problem.SetManifold(theta, new ceres::SubsetManifold(layout.size, constant_slots));
   }
@@ -1160,7 +1161,10 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
   // the second with the loss from there.
   // With FitOptions::first_stage_hold, a least-squares stage with those held
   // comes first; the later stages free them. With loose_continuity_ratio, the
-  // least-squares stages before the last weight the continuity loosely.
+  // least-squares stages before the last weight the continuity loosely,
+  // sqrt(10) tighter each until the last stage's continuity_sigma_ratio (one
+  // step from 1 to 0.01 took 152 iterations on the angles-only logs of
+  // docs/identify.md, steps of sqrt(10) 6-18 each).
   std::vector<FitOptions> stages;
   bool any_held = false;
   for (int i : o.first_stage_hold) any_held = any_held || fp->layout.slot[i] >= 0;
@@ -1170,9 +1174,13 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
   if (loose) least_squares.continuity_sigma_ratio = o.loose_continuity_ratio;
   if (any_held) stages.push_back(least_squares);
   least_squares.first_stage_hold.clear();
-  if (loose) stages.push_back(least_squares);
+  for (double r = o.loose_continuity_ratio; loose && r > 1.5 * o.continuity_sigma_ratio; r /= std::sqrt(10.0)) {
+    least_squares.continuity_sigma_ratio = r;
+    stages.push_back(least_squares);
+  }
   FitOptions last = o;
   last.first_stage_hold.clear();
+
   if (o.loss != LossType::kNone) {
     stages.push_back(last);
     stages.back().loss = LossType::kNone;
@@ -1185,7 +1193,7 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
   for (size_t k = 0; k < stages.size(); ++k) {
     BuildProblem(spec, stages[k], *res, fp);
     so.linear_solver_ordering = fp->ordering;
-    so.max_num_iterations = std::max(1, o.max_iterations - iterations);
+    so.max_num_iterations = o.max_iterations;  // per stage
     FitCallback callback(o.progress, o.stagnation_cost_change, o.stagnation_iterations,
                          0.05 * static_cast<double>(fp->measurements));
     so.callbacks = {&callback};
@@ -1197,11 +1205,10 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
     stopped_statistically = callback.stopped();
     const bool converged = summary.termination_type == ceres::CONVERGENCE ||
                            summary.termination_type == ceres::USER_SUCCESS;
-    // A preparatory stage that stalls still hands its states on: what the
-    // next stage frees or tightens may be what it lacked.
+    // A preparatory stage that ran out of iterations still hands its states
+    // on: what the next stage frees or tightens may be what it lacked.
     const bool preparatory = k + 1 < stages.size() &&
-                             summary.termination_type == ceres::NO_CONVERGENCE &&
-                             iterations < o.max_iterations;
+                             summary.termination_type == ceres::NO_CONVERGENCE;
     if (!converged && !preparatory) break;
   }
 

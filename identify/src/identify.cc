@@ -167,7 +167,15 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   ParameterSpec s = spec;
   s.free[kB2] = true;
   s.free[kA1] = false;
-  const FitResult f = FitParameters(logs, start, s, *options);
+  // With a continuation the anchor is only a start: fitted at the loose
+  // continuity (the fit proper tightens it; the anchor's own last stage at
+  // 0.01 crept for 127 iterations on the angles-only logs of docs/identify.md).
+  FitOptions o = *options;
+  if (o.loose_continuity_ratio > 0) {
+    o.continuity_sigma_ratio = o.loose_continuity_ratio;
+    o.loose_continuity_ratio = 0;
+  }
+  const FitResult f = FitParameters(logs, start, s, o);
   a.status = f.status;
   a.iterations = f.solver.iterations;
   a.seconds = f.solver.seconds;
@@ -189,6 +197,14 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   *rescaled = p;
   options->speed_scale_start = ScaleStart(f, *options);  // rotor-speed scales are not torques
   return a;
+}
+
+std::vector<int> CouplingParameters(const ParameterSpec& spec) {
+  std::vector<int> out;
+  for (int i : {kA2, kA3, kKtm, kKtt, kKg, kA6, kA7}) {
+    if (spec.free[i]) out.push_back(i);
+  }
+  return out;
 }
 
 IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
@@ -233,7 +249,23 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
       out.init_estimate = EstimateInitialParameters(fit_logs, start, spec, io);
     }
     anchor = out.init_estimate.start;
+    // Rotor speeds computed (angles-only logs): under the stiff continuity
+    // weight the fit from this start creeps or stops in a local minimum
+    // (docs/identify.md, the section on angles-only closed-loop logs);
+    // the continuation widens its basin.
+    const bool computed = out.init_estimate.rotor_speed_computed[0] ||
+                          out.init_estimate.rotor_speed_computed[1];
+    if (computed && fit_options.loose_continuity_ratio == 0 && fit_options.first_stage_hold.empty()) {
+      fit_options.loose_continuity_ratio = kAutoLooseContinuity;
+      fit_options.first_stage_hold = CouplingParameters(spec);
+      // Its last stage creeps along the yaw group's scale (pinned by small
+      // coupling terms only) to the optimum: 127-280 iterations measured.
+      fit_options.max_iterations = std::max(fit_options.max_iterations, kAutoContinuationIterations);
+      out.continuation_automatic = true;
+    }
   }
+  out.fit_options = fit_options;
+  out.fit_options.progress = nullptr;
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
   if (options.init == InitKind::kAuto) {

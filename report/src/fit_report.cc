@@ -226,19 +226,20 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
     if (fo.quantization[c] > 0) quant[StateName(c)] = fo.quantization[c];
   }
   json first_stage_hold = json::array();
-  for (int i : fo.first_stage_hold) first_stage_hold.push_back(ParameterTable()[i].name);
+  for (int i : r.fit_options.first_stage_hold) first_stage_hold.push_back(ParameterTable()[i].name);
   j["options"] = {{"segment_seconds", fo.segment_seconds},
                   {"substeps", fo.substeps},
                   {"threads", fo.num_threads},
-                  {"max_iterations", fo.max_iterations},
+                  {"max_iterations", r.fit_options.max_iterations},
                   {"loss", LossTypeName(fo.loss)},
                   {"loss_scale", fo.loss_scale},
                   {"linear_solver", LinearSolverName(fo.linear_solver)},
                   {"noise", noise},
                   {"quantization", quant},
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
-                  {"loose_continuity_ratio", fo.loose_continuity_ratio},
+                  {"loose_continuity_ratio", r.fit_options.loose_continuity_ratio},
                   {"first_stage_hold", first_stage_hold},
+                  {"continuation_automatic", r.continuation_automatic},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
                   {"x0_window_seconds", options.x0_window_seconds},
@@ -264,6 +265,19 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                           {"smoothing_seconds", Num(r.init_estimate.smoothing_sigma)},
                           {"smoothing_tried", r.init_smoothing_tried},
                           {"yaw_inertia_split_from_params", ie.yaw_inertia_split_from_params}};
+    if (ie.rotor_candidates > 0) {
+      // Rotor speeds of logs without them, from the rotor equations.
+      json rotors = json::object();
+      static const char* const kRotorNames[2] = {"omega_m", "omega_t"};
+      for (int r = 0; r < 2; ++r) {
+        if (!ie.rotor_speed_computed[r]) continue;
+        rotors[kRotorNames[r]] = {{"time_constant_seconds", Num(ie.rotor_time_constant[r])},
+                                  {"quadratic_drag_share", Num(ie.rotor_drag_share[r])}};
+      }
+      j["init_estimate"]["rotor_speeds_computed"] = rotors;
+      j["init_estimate"]["rotor_candidates"] = ie.rotor_candidates;
+      j["init_estimate"]["yaw_group_scale"] = Num(ie.yaw_group_scale);
+    }
   }
 
   // Parameters.
@@ -580,6 +594,21 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
     out << "; " << r.anchor_fit.message << " (not used)";
   }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
+  const FitOptions& fo = r.fit_options;
+  if (fo.loose_continuity_ratio > 0 || !fo.first_stage_hold.empty()) {
+    out << "; continuation" << (r.continuation_automatic ? " (rotor speeds computed, angles-only logs)" : "")
+        << ":";
+    if (!fo.first_stage_hold.empty()) {
+      std::string names;
+      for (int i : fo.first_stage_hold) names += std::string(names.empty() ? "" : ",") + ParameterTable()[i].name;
+      out << " " << names << " held first";
+    }
+    if (fo.loose_continuity_ratio > 0) {
+      out << (fo.first_stage_hold.empty() ? "" : ",") << " continuity loose ("
+          << Fmt("%.3g", fo.loose_continuity_ratio) << " sigma) then "
+          << Fmt("%.3g", fo.continuity_sigma_ratio) << " sigma";
+    }
+  }
   out << "\n";
   if (!r.ok) out << "FAILED: " << r.message << "\n";
   const bool analysed = fit.ok() && fit.singular_values.size() > 0;

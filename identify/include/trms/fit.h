@@ -160,7 +160,8 @@ struct FitOptions {
   double segment_seconds = 1.0;  // shooting segment length [s]
   int substeps = 1;              // RK4 steps per sample interval
   int num_threads = 1;           // Ceres evaluation, linear solver, covariance
-  int max_iterations = 100;      // LM iterations; reaching it is a failed fit
+  int max_iterations = 100;      // LM iterations per stage (a robust loss or a continuation adds
+                                 // stages); reaching it in the last is a failed fit
   double function_tolerance = 1e-8;
   double parameter_tolerance = 1e-8;
   double gradient_tolerance = 1e-10;
