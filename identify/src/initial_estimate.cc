@@ -480,8 +480,12 @@ void CheckRotorSearch(const std::vector<FitLog>& logs, const ParameterSpec& spec
                       const Parameters& base, const std::array<bool, 2>& rebuild) {
   for (int r = 0; r < 2; ++r) {
     if (!rebuild[r]) continue;
+    std::string name;  // the first log without this speed
+    for (const FitLog& fl : logs) {
+      if (name.empty() && !fl.log->measured[kOmegaM + r]) name = fl.name;
+    }
     if (!spec.free[kRotor[r].viscous]) {
-      throw InputError(std::string("`init` auto: the log ") + logs.front().name +
+      throw InputError(std::string("`init` auto: the log ") + name +
                        " has no " + StateName(kOmegaM + r) + ", and its speed is then computed " +
                        "from the rotor equation, which needs " +
                        ParameterTable()[kRotor[r].viscous].name +
