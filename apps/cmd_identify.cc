@@ -329,11 +329,8 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "State channels used in the fit (default: every channel a log has)");
   sub->add_option("--init", args->init,
                   "Start of the free constants: params (the --params file's values) or auto "
-                  "(computed from the logs by equation error; a log without omega_m, omega_t "
-                  "gets them from the rotor equations, and the fit then runs the continuation of "
-                  "--loose-continuity 1 --first-stage-fix a2,a3,ktm,ktt,kg,a6,a7 with >= 500 "
-                  "iterations a stage: not robust yet, docs/identify.md; fixed constants, bounds "
-                  "and the model structure still come from --params)")
+                  "(computed from the logs by equation error; needs omega_m, omega_t in every "
+                  "log; fixed constants, bounds and the model structure still come from --params)")
       ->capture_default_str();
   sub->add_option("--init-smoothing", args->init_smoothing,
                   "--init auto: width (standard deviation) of the Gaussian kernel that smooths "

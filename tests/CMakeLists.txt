@@ -11,7 +11,7 @@ if(TRMS_BUILD_TESTS)
   endif()
   # The sanitizer build (TRMS_FUZZ: ASan + UBSan) runs the full identifications
   # 25-35x slower (Fit.AnglesOnlyLogsFlagTheRotorScale: 8.5 s -> > 300 s).
-  set(_timeout 600)  # RigCli.AnglesOnly...: 126-287 s measured (2 threads, with and without load)
+  set(_timeout 300)
   if(TRMS_FUZZ)
     set(_timeout 1500)
   endif()

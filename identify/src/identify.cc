@@ -199,14 +199,6 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   return a;
 }
 
-std::vector<int> CouplingParameters(const ParameterSpec& spec) {
-  std::vector<int> out;
-  for (int i : {kA2, kA3, kKtm, kKtt, kKg, kA6, kA7}) {
-    if (spec.free[i]) out.push_back(i);
-  }
-  return out;
-}
-
 IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
                             const std::vector<IdentifyLog>& validate, const Parameters& start,
                             const ParameterSpec& spec, const IdentifyOptions& options) {
@@ -249,20 +241,6 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
       out.init_estimate = EstimateInitialParameters(fit_logs, start, spec, io);
     }
     anchor = out.init_estimate.start;
-    // Rotor speeds computed (angles-only logs): under the stiff continuity
-    // weight the fit from this start creeps or stops in a local minimum
-    // (docs/identify.md, the section on angles-only closed-loop logs);
-    // the continuation widens its basin.
-    const bool computed = out.init_estimate.rotor_speed_computed[0] ||
-                          out.init_estimate.rotor_speed_computed[1];
-    if (computed && fit_options.loose_continuity_ratio == 0 && fit_options.first_stage_hold.empty()) {
-      fit_options.loose_continuity_ratio = kAutoLooseContinuity;
-      fit_options.first_stage_hold = CouplingParameters(spec);
-      // Its last stage creeps along the yaw group's scale (pinned by small
-      // coupling terms only) to the optimum: 127-280 iterations measured.
-      fit_options.max_iterations = std::max(fit_options.max_iterations, kAutoContinuationIterations);
-      out.continuation_automatic = true;
-    }
   }
   out.fit_options = fit_options;
   out.fit_options.progress = nullptr;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <memory>
 
 #include <ceres/ceres.h>
@@ -80,11 +79,14 @@ double MedianStep(const Log& log) {
 }
 
 // The regression samples of one log (every `stride`-th interior sample).
-// An unmeasured rotor speed is taken from `rotor` (the rotor equations
-// integrated on the inputs, RotorCandidate below), as if it were measured.
-std::vector<Sample> LogSamples(const Log& log, const std::string& name, double smoothing_sigma,
-                               const std::vector<StateVector>* rotor) {
-  for (int c : {kOmegaM, kOmegaT}) TRMS_DEMAND(log.measured[c] || rotor != nullptr);
+std::vector<Sample> LogSamples(const Log& log, const std::string& name, double smoothing_sigma) {
+  for (int c : {kOmegaM, kOmegaT}) {
+    if (!log.measured[c]) {
+      throw InputError(log.source + " (log " + name + "): `init` auto needs the rotor speeds " +
+                       "omega_m and omega_t (in any unit); column " + StateName(c) +
+                       " is missing; give them, or start from the parameter file (`init` params)");
+    }
+  }
   for (int c : {kAlphaV, kAlphaH}) {
     if (!log.measured[c]) {
       throw InputError(log.source + " (log " + name + "): `init` auto needs the angle column " +
@@ -96,7 +98,7 @@ std::vector<Sample> LogSamples(const Log& log, const std::string& name, double s
   const double sigma = std::max(smoothing_sigma, 1.5 * dt);
   auto column = [&](int c) {
     std::vector<double> y(n);
-    for (size_t k = 0; k < n; ++k) y[k] = log.measured[c] ? log.x[k](c) : (*rotor)[k](c);
+    for (size_t k = 0; k < n; ++k) y[k] = log.x[k](c);
     return y;
   };
   // Rates: smoothed, or the slope of the angle; accelerations: their slope.
@@ -229,47 +231,26 @@ PassResult SolvePass(const std::vector<Sample>& samples, const Parameters& base,
   return out;
 }
 
-// The yaw and main-rotor equations' common scale (see RegressSamples: only
-// small coupling terms in the pitch equation pin it). With rotor speeds
-// computed rather than logged the regression leaves it far off (measured on
-// the closed-loop angles-only logs of docs/identify.md: that group at
-// ~0.003 x the truth, and the fit from there stops in a local minimum where
-// the coupling terms have vanished). A physical prior sets it instead, between the two passes (the second is
-// invariant along that scale and keeps it): the
-// beam's inertia about the vertical axis at zero pitch, a4 + a5, is about
-// its inertia about the pivot's horizontal axis, a1 (the same masses at
-// nearly the same distances; Table I: a4 + a5 = 0.67 a1). Every free
-// constant of the group is multiplied by a1 / (a4 + a5).
-bool InYawGroup(int i) {
-  switch (i) {
-    case kA2: case kA3: case kA4: case kA5: case kA7: case kKfh: case kKtm: case kBh: case kFh:
-    case kCc: case kKtv: case kBmr: case kKum: case kKfhNeg: case kKtmNeg: case kKtvNeg:
-      return true;
-    default:
-      return false;
-  }
-}
+}  // namespace
 
-// Returns the factor applied (1: none); the set is not validated here.
-double ScaleYawGroupToPitchInertia(const ParameterSpec& spec, Parameters* p) {
-  if (!(spec.free[kA4] && spec.free[kA5])) return 1;
-  const double yaw = (*p)[kA4] + (*p)[kA5];
-  if (!(yaw > 0 && (*p)[kA1] > 0)) return 1;
-  const double f = (*p)[kA1] / yaw;
-  for (int i = 0; i < kNumParameters; ++i) {
-    if (InYawGroup(i) && spec.free[i] && p->structure.IsActive(i)) (*p)[i] *= f;
+InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const Parameters& base,
+                                          const ParameterSpec& spec,
+                                          const InitialEstimateOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("init: " + why);
+  if (logs.empty()) throw InputError("`logs`: no log to fit");
+  std::vector<Sample> samples;
+  for (const FitLog& fl : logs) {
+    TRMS_DEMAND(fl.log != nullptr);
+    CheckLogInput(*fl.log, base, "the parameter file");
+    if (fl.log->size() < 5) throw InputError(fl.log->source + ": fewer than 5 rows");
+    const std::vector<Sample> s = LogSamples(*fl.log, fl.name, options.smoothing_sigma);
+    samples.insert(samples.end(), s.begin(), s.end());
   }
-  return f;
-}
-
-// The two passes on `samples` (below), from `base`.
-// With `inertia_prior`, the first pass's yaw and main-rotor scale is replaced
-// by the prior above.
-InitialEstimate RegressSamples(const std::vector<Sample>& samples, const Parameters& base,
-                               const ParameterSpec& spec, const InitialEstimateOptions& options,
-                               bool inertia_prior) {
   InitialEstimate out;
   out.num_samples = samples.size();
+  out.smoothing_sigma = options.smoothing_sigma;
   // Pass 1, the torque form: linear least squares in linear coordinates
   // p_i = scale_i theta_i (scale: the file's values), unit weights (every row
   // is in N m). Its optimum is unique and found from any start; but the yaw
@@ -292,28 +273,11 @@ InitialEstimate RegressSamples(const std::vector<Sample>& samples, const Paramet
                                   true, options);
   out.iterations += p1.iterations;
   if (!p1.ok) throw InputError("`init` auto: the equation-error regression failed: " + p1.message);
-  // The first pass's values; with the prior, its yaw and main-rotor scale
-  // replaced before the bound test below (a group shrunk to ~0 would
-  // otherwise end there and be replaced by the file's values piecemeal).
-  Parameters raw = base;
-  for (int i = 0; i < kNumParameters; ++i) {
-    if (spec.free[i]) raw[i] = scale[i] * p1.theta[i];
-  }
-  ParameterSpec spec2 = spec;
-  if (inertia_prior) {
-    out.yaw_group_scale = ScaleYawGroupToPitchInertia(spec, &raw);
-    if (out.yaw_group_scale != 1 && base[kA4] + base[kA5] > 0) {
-      const double share = base[kA5] / (base[kA4] + base[kA5]);
-      raw[kA5] = share * raw[kA1];
-      raw[kA4] = (1 - share) * raw[kA1];
-      spec2.free[kA4] = spec2.free[kA5] = false;
-    }
-  }
   Parameters mid = base;
   for (int i = 0; i < kNumParameters; ++i) {
     if (!spec.free[i]) continue;
     const ParameterInfo& info = ParameterTable()[i];
-    const double v = raw[i];
+    const double v = scale[i] * p1.theta[i];
     // On an open bound (an inertia or thrust coefficient at ~0): the logs do
     // not say; the file's value is kept.
     const bool on_open_bound = (spec.lower_open[i] || info.lower_open) && v <= 1e-5 * scale[i];
@@ -339,7 +303,7 @@ InitialEstimate RegressSamples(const std::vector<Sample>& samples, const Paramet
     log_scale[i] = info.lower == 0 && mid[i] > 0;
     theta[i] = log_scale[i] ? 0.0 : mid[i] / scale[i];
   }
-  const PassResult p2 = SolvePass(samples, mid, spec2, scale, log_scale, theta, weight, false, options);
+  const PassResult p2 = SolvePass(samples, mid, spec, scale, log_scale, theta, weight, false, options);
   out.iterations += p2.iterations;
   if (!p2.ok) throw InputError("`init` auto: the equation-error regression failed: " + p2.message);
   out.start_equation_rms = p2.rms_start;
@@ -379,211 +343,6 @@ InitialEstimate RegressSamples(const std::vector<Sample>& samples, const Paramet
       }
     }
   }
-  return out;
-}
-
-// Rotor speeds of logs without them (angles-only logs). The body equations
-// need the rotor speeds: a log without them gets the rotor equations'
-// response to its inputs, a w' = g u - d w|w| - B w (GuessStates, fit.h),
-// for a candidate rotor, and the candidate whose speeds let the body rows
-// (pitch and yaw) fit best is kept. Without a speed measurement only the
-// response's shape can be seen: its time constant T = a / (2 d W + B) at
-// the reference speed W and the share phi = 2 d W / (2 d W + B) of the
-// quadratic drag in that damping. The speed's scale is a null direction of
-// the model (w -> c w with a -> a / c, d, thrust and drag reactions -> / c^2,
-// B -> B / c, g unchanged leaves the motion unchanged but for the small
-// coupling terms a7 cos ddalpha_h, a6 ddalpha_v of the rotor equations), so
-// the candidate takes the file's inertia a, and W from a held constant (the
-// drag d, or the gain g: a torque model's is 1) or else the file's steady
-// speed at the logs' RMS input; the regression then finds the rest.
-struct RotorShape {
-  double time_constant = 0.4;  // T [s]
-  double drag_share = 0.5;     // phi
-};
-constexpr double kTimeConstants[] = {0.08, 0.12, 0.18, 0.27, 0.4, 0.6, 0.9, 1.35, 2.0};
-constexpr double kDragShares[] = {0.2, 0.5, 0.8};
-constexpr double kReferenceSpeed = 100;  // [rad/s]
-
-struct RotorIndex {
-  int inertia, drag, drag_neg, viscous, gain;
-};
-constexpr RotorIndex kRotor[2] = {{kA7, kKtv, kKtvNeg, kBmr, kKum}, {kA6, kKth, kKthNeg, kBtr, kKut}};
-
-Parameters RotorCandidate(const Parameters& base, const ParameterSpec& spec,
-                          const std::array<RotorShape, 2>& shape,
-                          const std::array<double, 2>& u_rms, const std::array<bool, 2>& rebuild) {
-  Parameters p = base;
-  const bool volts = base.structure.input == InputKind::kVoltage;
-  for (int r = 0; r < 2; ++r) {
-    if (!rebuild[r]) continue;
-    const RotorIndex& ix = kRotor[r];
-    const double phi = shape[r].drag_share;
-    const double damping = base[ix.inertia] / shape[r].time_constant;  // 2 d W + B
-    const double gain = volts ? base[ix.gain] : 1.0;
-    double w = 0;
-    if (!spec.free[ix.drag]) {
-      w = phi * damping / (2 * base[ix.drag]);
-    } else if (!volts || !spec.free[ix.gain]) {
-      w = gain * u_rms[r] / (damping * (1 - 0.5 * phi));  // d W^2 + B W = g u
-    } else {
-      w = kReferenceSpeed;
-    }
-    if (spec.free[ix.drag]) p[ix.drag] = phi * damping / (2 * w);
-    if (base.structure.IsActive(ix.drag_neg) && spec.free[ix.drag_neg]) p[ix.drag_neg] = p[ix.drag];
-    p[ix.viscous] = (1 - phi) * damping;
-    if (volts && spec.free[ix.gain]) p[ix.gain] = damping * w * (1 - 0.5 * phi) / u_rms[r];
-  }
-  return p;
-}
-
-struct RotorTrial {
-  InitialEstimate estimate;
-  double score = std::numeric_limits<double>::infinity();  // body rows' relative error^2
-  std::string message;
-};
-
-RotorTrial TryRotors(const std::vector<FitLog>& logs, const Parameters& base,
-                     const ParameterSpec& spec, const InitialEstimateOptions& options,
-                     const std::array<RotorShape, 2>& shape, const std::array<double, 2>& u_rms,
-                     const std::array<bool, 2>& rebuild) {
-  RotorTrial out;
-  const Parameters candidate = RotorCandidate(base, spec, shape, u_rms, rebuild);
-  if (!ValidateParameters(candidate).empty()) {
-    out.message = ValidateParameters(candidate).front();
-    return out;
-  }
-  std::vector<Sample> samples;
-  for (const FitLog& fl : logs) {
-    const Log& log = *fl.log;
-    const bool speeds = log.measured[kOmegaM] && log.measured[kOmegaT];
-    const std::vector<StateVector> rotor = speeds ? std::vector<StateVector>() : GuessStates(log, candidate);
-    const std::vector<Sample> s =
-        LogSamples(log, fl.name, options.smoothing_sigma, speeds ? nullptr : &rotor);
-    samples.insert(samples.end(), s.begin(), s.end());
-  }
-  try {
-    out.estimate = RegressSamples(samples, candidate, spec, options, true);
-  } catch (const InputError& e) {
-    out.message = e.what();
-    return out;
-  }
-  out.score = 0;
-  for (int r = 0; r < 2; ++r) {
-    const double rel = out.estimate.equation_rms[r] / out.estimate.acceleration_rms[r];
-    out.score += rel * rel;
-  }
-  if (!std::isfinite(out.score)) out.score = std::numeric_limits<double>::infinity();
-  return out;
-}
-
-void CheckRotorSearch(const std::vector<FitLog>& logs, const ParameterSpec& spec,
-                      const Parameters& base, const std::array<bool, 2>& rebuild) {
-  for (int r = 0; r < 2; ++r) {
-    if (!rebuild[r]) continue;
-    std::string name;  // the first log without this speed
-    for (const FitLog& fl : logs) {
-      if (name.empty() && !fl.log->measured[kOmegaM + r]) name = fl.name;
-    }
-    if (!spec.free[kRotor[r].viscous]) {
-      throw InputError(std::string("`init` auto: the log ") + name +
-                       " has no " + StateName(kOmegaM + r) + ", and its speed is then computed " +
-                       "from the rotor equation, which needs " +
-                       ParameterTable()[kRotor[r].viscous].name +
-                       " free (hold the rotor's inertia, drag or gain instead)");
-    }
-    if (!(base[kRotor[r].inertia] > 0)) {
-      throw InputError(std::string("`init` auto: ") + ParameterTable()[kRotor[r].inertia].name +
-                       " must be > 0 in the parameter file to compute " + StateName(kOmegaM + r));
-    }
-  }
-}
-
-}  // namespace
-
-InitialEstimate EstimateInitialParameters(const std::vector<FitLog>& logs, const Parameters& base,
-                                          const ParameterSpec& spec,
-                                          const InitialEstimateOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::string why;
-  if (!options.IsValid(&why)) throw InputError("init: " + why);
-  if (logs.empty()) throw InputError("`logs`: no log to fit");
-  std::array<bool, 2> rebuild{};
-  std::array<double, 2> u_sum{};
-  std::array<size_t, 2> u_count{};
-  for (const FitLog& fl : logs) {
-    TRMS_DEMAND(fl.log != nullptr);
-    CheckLogInput(*fl.log, base, "the parameter file");
-    if (fl.log->size() < 5) throw InputError(fl.log->source + ": fewer than 5 rows");
-    for (int r = 0; r < 2; ++r) {
-      if (fl.log->measured[kOmegaM + r]) continue;
-      rebuild[r] = true;
-      for (const InputVector& u : fl.log->u) u_sum[r] += u(r) * u(r);
-      u_count[r] += fl.log->size();
-    }
-  }
-  std::array<double, 2> u_rms{};
-  for (int r = 0; r < 2; ++r) {
-    if (!rebuild[r]) continue;
-    u_rms[r] = std::sqrt(u_sum[r] / static_cast<double>(u_count[r]));
-    if (!(u_rms[r] > 0)) {
-      throw InputError("`init` auto: " + std::string(StateName(kOmegaM + r)) +
-                       " is not logged and its input " + InputName(base.structure.input, r) +
-                       " is 0 throughout: the rotor speed cannot be computed");
-    }
-  }
-  InitialEstimate out;
-  if (!rebuild[0] && !rebuild[1]) {
-    std::vector<Sample> samples;
-    for (const FitLog& fl : logs) {
-      const std::vector<Sample> s = LogSamples(*fl.log, fl.name, options.smoothing_sigma, nullptr);
-      samples.insert(samples.end(), s.begin(), s.end());
-    }
-    out = RegressSamples(samples, base, spec, options, false);
-  } else {
-    CheckRotorSearch(logs, spec, base, rebuild);
-    // Coordinate search: each rotor's time constant, then its drag share,
-    // then the time constants again.
-    std::array<RotorShape, 2> shape{};
-    RotorTrial best = TryRotors(logs, base, spec, options, shape, u_rms, rebuild);
-    int trials = 1;
-    auto sweep = [&](int r, bool time) {
-      const auto try_value = [&](double v) {
-        std::array<RotorShape, 2> s = shape;
-        (time ? s[r].time_constant : s[r].drag_share) = v;
-        RotorTrial t = TryRotors(logs, base, spec, options, s, u_rms, rebuild);
-        ++trials;
-        if (t.score < best.score) {
-          best = std::move(t);
-          shape = s;
-        }
-      };
-      if (time) {
-        for (double v : kTimeConstants) try_value(v);
-      } else {
-        for (double v : kDragShares) try_value(v);
-      }
-    };
-    for (int round = 0; round < 2; ++round) {
-      for (int r = 0; r < 2; ++r) {
-        if (rebuild[r]) sweep(r, true);
-      }
-      for (int r = 0; round == 0 && r < 2; ++r) {
-        if (rebuild[r]) sweep(r, false);
-      }
-    }
-    if (!std::isfinite(best.score)) {
-      throw InputError("`init` auto: no candidate rotor gave a usable regression (" +
-                       best.message + ")");
-    }
-    out = std::move(best.estimate);
-    for (int r = 0; r < 2; ++r) {
-      out.rotor_speed_computed[r] = rebuild[r];
-      out.rotor_time_constant[r] = rebuild[r] ? shape[r].time_constant : 0.0;
-      out.rotor_drag_share[r] = rebuild[r] ? shape[r].drag_share : 0.0;
-    }
-    out.rotor_candidates = trials;
-  }
-  out.smoothing_sigma = options.smoothing_sigma;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -239,7 +239,6 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
                   {"loose_continuity_ratio", r.fit_options.loose_continuity_ratio},
                   {"first_stage_hold", first_stage_hold},
-                  {"continuation_automatic", r.continuation_automatic},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
                   {"x0_window_seconds", options.x0_window_seconds},
@@ -265,19 +264,6 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                           {"smoothing_seconds", Num(r.init_estimate.smoothing_sigma)},
                           {"smoothing_tried", r.init_smoothing_tried},
                           {"yaw_inertia_split_from_params", ie.yaw_inertia_split_from_params}};
-    if (ie.rotor_candidates > 0) {
-      // Rotor speeds of logs without them, from the rotor equations.
-      json rotors = json::object();
-      static const char* const kRotorNames[2] = {"omega_m", "omega_t"};
-      for (int r = 0; r < 2; ++r) {
-        if (!ie.rotor_speed_computed[r]) continue;
-        rotors[kRotorNames[r]] = {{"time_constant_seconds", Num(ie.rotor_time_constant[r])},
-                                  {"quadratic_drag_share", Num(ie.rotor_drag_share[r])}};
-      }
-      j["init_estimate"]["rotor_speeds_computed"] = rotors;
-      j["init_estimate"]["rotor_candidates"] = ie.rotor_candidates;
-      j["init_estimate"]["yaw_group_scale"] = Num(ie.yaw_group_scale);
-    }
   }
 
   // Parameters.
@@ -596,8 +582,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   const FitOptions& fo = r.fit_options;
   if (fo.loose_continuity_ratio > 0 || !fo.first_stage_hold.empty()) {
-    out << "; continuation" << (r.continuation_automatic ? " (rotor speeds computed, angles-only logs)" : "")
-        << ":";
+    out << "; continuation:";
     if (!fo.first_stage_hold.empty()) {
       std::string names;
       for (int i : fo.first_stage_hold) names += std::string(names.empty() ? "" : ",") + ParameterTable()[i].name;

@@ -80,16 +80,12 @@ TEST(InitAutoCli, BadInitValueAndUnusableLogs) {
   EXPECT_THAT(foo.err, HasSubstr("--init"));
   EXPECT_THAT(foo.err, HasSubstr("'foo'"));
   EXPECT_EQ(CountLines(foo.err), 1) << foo.err;
-  // An angles-only log gets its rotor speeds from the rotor equations, which
-  // need the rotor's viscous friction free: held, the error names the log,
-  // the missing speed, the constant and the flag.
-  const auto a = RunTrms("identify --params " + kVoltage + " --init auto --fix Bmr --log " +
-                             angles + " --out " + out + " --quiet",
+  const auto a = RunTrms("identify --params " + kVoltage + " --init auto --log " + angles +
+                             " --out " + out + " --quiet",
                          dir);
   EXPECT_EQ(a.exit_code, 2);
-  EXPECT_THAT(a.err, HasSubstr("angles.csv"));
+  EXPECT_THAT(a.err, HasSubstr(angles));
   EXPECT_THAT(a.err, HasSubstr("omega_m"));
-  EXPECT_THAT(a.err, HasSubstr("Bmr"));
   EXPECT_THAT(a.err, HasSubstr("--init"));
   EXPECT_FALSE(fs::exists(out));
   // A smoothing width that is not > 0 names the flag.

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -31,11 +30,11 @@ using trms::testing::TempDir;
 constexpr double kCount = 2 * M_PI / 2048;  // one encoder count [rad]
 
 
-// The rig (returned), its hover LQR in volts, and three 40 s closed-loop
-// experiments A, B (to fit) and V (held out) in `dir`, quantised by 2048-count
-// encoders with a zero per run; with `angles_only` the logs keep only
-// t, u_m, u_t, alpha_v, alpha_h.
-Parameters WriteRigLogs(const TempDir& dir, bool angles_only) {
+TEST(RigCli, ClosedLoopEncoderLogsFitFromFarOffAndPredictTheHeldOutLog) {
+#if defined(TRMS_SANITIZED_TESTS)
+  GTEST_SKIP() << "three 40 s closed-loop logs and two --init auto fits: Release only";
+#endif
+  TempDir dir;
   const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
   SaveParameters(dir.File("truth.yaml"), truth);
   SaveParameters(dir.File("far.yaml"),
@@ -66,23 +65,14 @@ Parameters WriteRigLogs(const TempDir& dir, bool angles_only) {
                                " --closed-loop " + dir.File("lqr_v.yaml") +
                                " --hover 0.6,0 --no-plot --out " + raw,
                            dir);
-    EXPECT_EQ(s.exit_code, 0) << s.err << s.out;
+    ASSERT_EQ(s.exit_code, 0) << s.err << s.out;
     Log log = ReadLog(raw);
     for (StateVector& x : log.x) {
       x(kAlphaV) = kCount * std::round((x(kAlphaV) + run.zero_v) / kCount);
       x(kAlphaH) = kCount * std::round((x(kAlphaH) + run.zero_h) / kCount);
     }
-    if (angles_only) {
-      for (int c = kDAlphaV; c < kNx; ++c) log.measured[c] = false;
-    }
     WriteLog(dir.File(run.name), log);
   }
-  return truth;
-}
-
-// `trms identify --init auto` from far.yaml on the logs of WriteRigLogs;
-// returns its report. ok: it exited 0.
-nlohmann::json IdentifyFromFar(const TempDir& dir, bool* ok) {
   const std::string report = dir.File("report.json");
   const auto r = RunTrms("identify --params " + dir.File("far.yaml") + " --init auto --log " +
                              dir.File("A.csv") + " --log " + dir.File("B.csv") + " --validate " +
@@ -91,18 +81,12 @@ nlohmann::json IdentifyFromFar(const TempDir& dir, bool* ok) {
                              " --fit-offsets alpha_v,alpha_h --threads 2 --out " +
                              dir.File("fit.yaml") + " --report " + report + " --quiet",
                          dir);
-  *ok = r.exit_code == 0;
-  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   std::printf("%s", r.out.substr(0, r.out.find('\n') + 1).c_str());
-  return *ok ? nlohmann::json::parse(Slurp(report)) : nlohmann::json();
-}
-
-// Converged, every constant the report calls determined within 3 sigma of
-// the truth, the held-out log predicted 1 s ahead at >= 95 %. Returns how
-// many constants are determined.
-int ExpectTruthAndPrediction(const nlohmann::json& j, const Parameters& truth) {
+  const nlohmann::json j = nlohmann::json::parse(Slurp(report));
   EXPECT_EQ(j.at("status"), "ok");
   EXPECT_EQ(j.at("fit_status"), "converged");
+  EXPECT_TRUE(j.at("solver").at("anchor_fit").at("ok").get<bool>());
   int determined = 0;
   for (const auto& name : j.at("free_parameters")) {
     const auto& p = j.at("parameters").at(name.get<std::string>());
@@ -112,58 +96,12 @@ int ExpectTruthAndPrediction(const nlohmann::json& j, const Parameters& truth) {
     EXPECT_LE(std::abs(est - truth[i]), 3 * se) << name << ": " << est << " +- " << se << " vs " << truth[i];
     ++determined;
   }
+  EXPECT_GE(determined, 20);
   for (const char* ch : {"alpha_v", "alpha_h"}) {
     const double fit = j.at("prediction_fit_percent").at("V.csv").at(ch).get<double>();
     std::printf("held-out 1 s prediction %s %.2f %%\n", ch, fit);
     EXPECT_GE(fit, 95.0) << ch;
   }
-  std::printf("%d constants determined\n", determined);
-  return determined;
-}
-
-TEST(RigCli, ClosedLoopEncoderLogsFitFromFarOffAndPredictTheHeldOutLog) {
-#if defined(TRMS_SANITIZED_TESTS)
-  GTEST_SKIP() << "three 40 s closed-loop logs and two --init auto fits: Release only";
-#endif
-  TempDir dir;
-  const Parameters truth = WriteRigLogs(dir, false);
-  bool ok = false;
-  const nlohmann::json j = IdentifyFromFar(dir, &ok);
-  ASSERT_TRUE(ok);
-  EXPECT_TRUE(j.at("solver").at("anchor_fit").at("ok").get<bool>());
-  EXPECT_GE(ExpectTruthAndPrediction(j, truth), 20);
-  EXPECT_FALSE(j.at("options").at("continuation_automatic").get<bool>());
-}
-
-// The same logs with only the angles: the rotor speeds are computed from the
-// rotor equations for the start, and the fit runs the continuation (loose
-// continuity, couplings held first). What this asserts holds on both data
-// realisations measured: converged, nothing claimed determined that is off
-// by more than 3 sigma, the held-out log predicted at >= 95 %. Issue 12's
-// goal (the constants determined within 3 sigma) is met on the walkthrough's
-// logs (14 constants within 1.94 sigma) but not on these, which differ from
-// them only in the angles' 11th digit: the rotor search picks another time
-// constant and the fit ends along the torque scale (docs/identify.md, "Angles-only
-// closed-loop logs under --init auto"); the count is printed, not asserted.
-TEST(RigCli, AnglesOnlyEncoderLogsUnderInitAutoPredictAndClaimNothingFalse) {
-#if defined(TRMS_SANITIZED_TESTS)
-  GTEST_SKIP() << "three 40 s closed-loop logs and an --init auto fit without rotor speeds: "
-                  "Release only";
-#endif
-  TempDir dir;
-  const Parameters truth = WriteRigLogs(dir, true);
-  const std::string a = Slurp(dir.File("A.csv"));
-  ASSERT_EQ(a.substr(0, a.find('\n')), "t,u_m,u_t,alpha_v,alpha_h");
-  bool ok = false;
-  const nlohmann::json j = IdentifyFromFar(dir, &ok);
-  ASSERT_TRUE(ok);
-  ExpectTruthAndPrediction(j, truth);
-  const auto& options = j.at("options");
-  EXPECT_TRUE(options.at("continuation_automatic").get<bool>());
-  EXPECT_DOUBLE_EQ(options.at("loose_continuity_ratio").get<double>(), 1.0);
-  EXPECT_EQ(options.at("first_stage_hold").size(), 7u);
-  const auto& rotors = j.at("init_estimate").at("rotor_speeds_computed");
-  EXPECT_TRUE(rotors.contains("omega_m") && rotors.contains("omega_t")) << rotors.dump();
 }
 
 }  // namespace

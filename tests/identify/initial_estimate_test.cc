@@ -93,32 +93,17 @@ namespace initial_estimate_test {
 namespace {
 
 // Logs the regression cannot use: named, with the missing column.
-// An angles-only log gets its rotor speeds from the rotor equations (the
-// candidate rotors' search, initial_estimate.cc), which need each rotor's
-// viscous friction free; held, the error names the log, the speed and the
-// constant.
-TEST(InitialEstimate, AnglesOnlyLogsGetRotorSpeedsAndMismatchedLogsAreRejected) {
+TEST(InitialEstimate, AnglesOnlyAndMismatchedLogsAreRejected) {
   const Parameters truth = VoltageRig();
   Log angles = ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 5.0, 0.001, "alpha_v,alpha_h");
   angles.source = "rig_angles.csv";
   const ParameterSpec spec = ParameterSpec::Default(truth.structure);
-  const InitialEstimate e = EstimateInitialParameters({{"angles", &angles}}, truth, spec, {});
-  EXPECT_TRUE(e.rotor_speed_computed[0] && e.rotor_speed_computed[1]);
-  EXPECT_EQ(e.rotor_candidates, 43);
-  for (int r = 0; r < 2; ++r) {
-    EXPECT_GE(e.rotor_time_constant[r], 0.08);
-    EXPECT_LE(e.rotor_time_constant[r], 2.0);
-  }
-  EXPECT_TRUE(ValidateParameters(e.start).empty());
-  ParameterSpec held = spec;
-  held.free[kBmr] = false;
   try {
-    EstimateInitialParameters({{"angles", &angles}}, truth, held, {});
+    EstimateInitialParameters({{"angles", &angles}}, truth, spec, {});
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("angles"));
+    EXPECT_THAT(e.what(), HasSubstr("rig_angles.csv"));
     EXPECT_THAT(e.what(), HasSubstr("omega_m"));
-    EXPECT_THAT(e.what(), HasSubstr("Bmr"));
     EXPECT_THAT(e.what(), HasSubstr("`init`"));
   }
   Log volts = ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 5.0, 0.001, kFullState);

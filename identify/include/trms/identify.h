@@ -109,13 +109,6 @@ struct AnchorFit {
   std::string message;      // why it was not used (not ok)
 };
 
-// --init auto on logs without rotor speeds: the continuation's loose
-// continuity ratio (its first stage holds the couplings a2, a3, ktm, ktt, kg,
-// a6, a7 where free).
-constexpr double kAutoLooseContinuity = 1.0;
-// ... and its least iterations per stage (FitOptions::max_iterations).
-constexpr int kAutoContinuationIterations = 500;
-
 struct IdentifyResult {
   bool ok = false;         // converged and valid (a diverged free run is reported, not a failure)
   std::string message;     // why not ok
@@ -127,12 +120,7 @@ struct IdentifyResult {
   bool speed_scale_searched = false;
   SpeedScaleSearch speed_scale_search;
   AnchorFit anchor_fit;    // --init auto of a voltage model
-  // The fit options the fits ran with: the options', but for --init auto
-  // with rotor speeds computed (angles-only logs) and no continuation given
-  // (loose_continuity_ratio, first_stage_hold), kAutoLooseContinuity, the
-  // couplings and kAutoContinuationIterations (continuation_automatic).
-  FitOptions fit_options;
-  bool continuation_automatic = false;
+  FitOptions fit_options;  // the fit options the fits ran with (progress cleared)
   std::vector<double> init_smoothing_tried;  // --init auto, smoothing chosen: the widths tried [s]
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;

@@ -92,17 +92,6 @@ struct InitialEstimate {
   // a4, a5 split as in the parameter file (their sum at the logs' mean
   // pitch kept): the regression's a5 was below a quarter of the file's share.
   bool yaw_inertia_split_from_params = false;
-  // Rotor speeds computed from the rotor equations on logs without them
-  // (main, tail): the candidate rotor's time constant T [s] and quadratic
-  // drag share phi chosen (0 where the speed is logged), and the number of
-  // candidate rotors tried (0 when every log has both speeds).
-  std::array<bool, 2> rotor_speed_computed{};
-  std::array<double, 2> rotor_time_constant{};
-  std::array<double, 2> rotor_drag_share{};
-  int rotor_candidates = 0;
-  // With rotor speeds computed: the factor applied to the yaw and
-  // main-rotor constants so that a4 + a5 = a1 (1: not applied).
-  double yaw_group_scale = 1;
   double smoothing_sigma = 0;       // the smoothing used [s]
   size_t num_samples = 0;           // samples in the regression
   int iterations = 0;               // Levenberg-Marquardt iterations (both passes)
