@@ -1041,7 +1041,6 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
   for (int i : stage.first_stage_hold) {
     if (layout.slot[i] >= 0) constant_slots.push_back(layout.slot[i]);
   }
-
   if (!constant_slots.empty()) {
     problem.SetManifold(theta, new ceres::SubsetManifold(layout.size, constant_slots));
   }
@@ -1151,8 +1150,8 @@ ceres::Solver::Options SolverOptions(const FitOptions& o) {
   return so;
 }
 
-// Solve: Levenberg-Marquardt in one to three stages. Fills res->solver;
-// returns the last stage's summary.
+// Solve: Levenberg-Marquardt in one or more stages (a robust loss, a
+// continuation). Fills res->solver; returns the last stage's summary.
 ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, FitProblem* fp,
                                 FitResult* res) {
   ceres::Solver::Options so = SolverOptions(o);

@@ -201,8 +201,8 @@ struct FitOptions {
   // Free parameters held at their start in a first stage (a least-squares
   // fit of the others), then freed from there with the segment states the
   // first stage found: the coupling terms of a poor start otherwise pull the
-  // main terms into a local minimum (docs/identify.md, "A first stage with
-  // the couplings held"). Empty: one stage.
+  // main terms into a local minimum (docs/identify.md, the section on
+  // angles-only closed-loop logs). Empty: no such stage.
   std::vector<int> first_stage_hold;
   double continuity_sigma_ratio = 0.01;    // sigma^cont = ratio * sigma
   // > 0: the stages before the last weight the continuity defects with this
