@@ -116,7 +116,6 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.fit.loss_scale = a.loss_scale;
   o.fit.linear_solver = ParseLinearSolver(a.linear_solver);
   o.fit.identifiability_threshold = a.threshold;
-  o.fit.loose_continuity_ratio = a.loose_continuity;
   double scaled_noise = 0;
   ParseNoise(a.noise, &o.fit.noise_sigma, &scaled_noise);
   ParseQuantization(a.quantization, &o.fit.quantization);
@@ -138,6 +137,17 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
                        "' is not a width > 0 [s] or auto");
     }
     o.init_options.smoothing_sigma = v[0];
+  }
+  o.loose_continuity_auto = a.loose_continuity == "auto";
+  if (!o.loose_continuity_auto) {
+    const std::vector<double> v = ParseNumberList("--loose-continuity", a.loose_continuity);
+    if (v.size() != 1 || !(v[0] == 0 || (v[0] >= o.fit.continuity_sigma_ratio && v[0] <= 1))) {
+      char lo[32];
+      std::snprintf(lo, sizeof lo, "%g", o.fit.continuity_sigma_ratio);
+      throw InputError("--loose-continuity: '" + a.loose_continuity + "' is not a RATIO in [" +
+                       lo + ", 1], 0 (off) or auto");
+    }
+    o.fit.loose_continuity_ratio = v[0];
   }
   o.auto_fix = a.auto_fix;
   o.max_auto_fix_rounds = a.auto_fix_rounds;
@@ -290,9 +300,10 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "a2,a3,ktm,ktt,kg of a poor start (docs/identify.md)");
   sub->add_option("--loose-continuity", args->loose_continuity,
                   "Fit first with the continuity defects weighted RATIO x the noise (1: as the "
-                  "measurements), then from there with the default 0.01: widens the basin of "
-                  "logs that miss states (angles-only); 0: off (docs/identify.md)")
-      ->check(CLI::Range(0.0, 1.0));
+                  "measurements), then tightened by sqrt(10) a stage to 0.01: widens the basin "
+                  "of a far start or of logs that miss states (angles-only); 0: off; auto: 0.1 "
+                  "under --init auto, off under --init params (docs/identify.md)")
+      ->capture_default_str();
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "
                   "repeatable");

@@ -30,9 +30,10 @@ struct IdentifyArgs {
   std::string init = "params";  // --init auto|params
   std::string fit_offsets;      // --fit-offsets alpha_v,alpha_h (offsets.h)
   std::string fit_speed_scale;  // --fit-speed-scale omega_m,omega_t (speed_scale.h)
-  double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0, loose_continuity = 0,
+  double segment = 1.0, loss_scale = 2.0, threshold = 0.5, x0_window = 2.0,
          prediction_horizon = 1.0;
-  std::string init_smoothing = "auto";  // --init-smoothing SECONDS|auto
+  std::string init_smoothing = "auto";    // --init-smoothing SECONDS|auto
+  std::string loose_continuity = "auto";  // --loose-continuity RATIO|auto
   int substeps = 1, threads = 1, max_iterations = 100, auto_fix_rounds = 3, residual_lags = 25;
   bool auto_fix = false, quiet = false;
 };

@@ -37,6 +37,15 @@ bool IdentifyOptions::IsValid(std::string* why) const {
   return simulator.IsValid(why);
 }
 
+FitOptions EffectiveFitOptions(const IdentifyOptions& options) {
+  FitOptions o = options.fit;
+  if (options.init == InitKind::kAuto && options.loose_continuity_auto &&
+      o.loose_continuity_ratio == 0 && kAutoLooseContinuity > o.continuity_sigma_ratio) {
+    o.loose_continuity_ratio = kAutoLooseContinuity;
+  }
+  return o;
+}
+
 const char* InitKindName(InitKind k) { return k == InitKind::kAuto ? "auto" : "params"; }
 
 InitKind ParseInitKind(const std::string& name) {
@@ -167,9 +176,9 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   ParameterSpec s = spec;
   s.free[kB2] = true;
   s.free[kA1] = false;
-  // With a continuation the anchor is only a start: fitted at the loose
-  // continuity (the fit proper tightens it; the anchor's own last stage at
-  // 0.01 crept for 127 iterations on the angles-only logs of docs/identify.md).
+  // With a continuation (under `init` auto by default) the anchor is only a
+  // start: fitted at the loose continuity alone, the fit proper tightens it
+  // (measured in docs/identify.md "The continuation as init auto's default").
   FitOptions o = *options;
   if (o.loose_continuity_ratio > 0) {
     o.continuity_sigma_ratio = o.loose_continuity_ratio;
@@ -227,7 +236,7 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   // ones, bounds and structure from the file); --auto-fix holds a parameter
   // at this start.
   Parameters anchor = start;
-  FitOptions fit_options = options.fit;
+  FitOptions fit_options = EffectiveFitOptions(options);
   if (options.init == InitKind::kAuto) {
     InitialEstimateOptions io = options.init_options;
     io.num_threads = options.fit.num_threads;
@@ -242,8 +251,6 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
     }
     anchor = out.init_estimate.start;
   }
-  out.fit_options = fit_options;
-  out.fit_options.progress = nullptr;
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
   if (options.init == InitKind::kAuto) {

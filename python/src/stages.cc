@@ -82,6 +82,20 @@ class Options {
     }
     *out = v.cast<double>();
   }
+  // A number, written as the flag's text, or a str (a word such as "auto").
+  void GetNumberOrWord(const char* key, std::string* out) {
+    if (!Has(key)) return;
+    py::handle v = d_[key];
+    if (py::isinstance<py::str>(v)) {
+      *out = v.cast<std::string>();
+      return;
+    }
+    double x = 0;
+    Get(key, &x);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    *out = buf;
+  }
   template <typename Int>
   void GetInt(const char* key, Int* out) {
     if (!Has(key)) return;
@@ -226,7 +240,7 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetList("first_stage_fix", &a.first_stage_fix);
   o.GetRepeated("bound", &a.bounds);
   o.Get("segment", &a.segment);
-  o.Get("loose_continuity", &a.loose_continuity);
+  o.GetNumberOrWord("loose_continuity", &a.loose_continuity);
   o.GetInt("substeps", &a.substeps);
   o.GetInt("threads", &a.threads);
   o.GetInt("max_iterations", &a.max_iterations);
@@ -241,15 +255,7 @@ py::dict Identify(py::handle logs, py::handle params, py::handle validate, py::d
   o.GetList("fit_offsets", &a.fit_offsets);
   o.GetList("fit_speed_scale", &a.fit_speed_scale);
   o.Get("init", &a.init);
-  if (o.Has("init_smoothing") && !py::isinstance<py::str>(kwargs["init_smoothing"])) {
-    double v = 0;
-    o.Get("init_smoothing", &v);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    a.init_smoothing = buf;
-  } else {
-    o.Get("init_smoothing", &a.init_smoothing);
-  }
+  o.GetNumberOrWord("init_smoothing", &a.init_smoothing);
   o.Get("auto_fix", &a.auto_fix);
   o.GetInt("auto_fix_rounds", &a.auto_fix_rounds);
   o.Get("identifiability_threshold", &a.threshold);

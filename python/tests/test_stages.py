@@ -100,6 +100,10 @@ def test_failed_fit_returns_the_clis_failed_report(tmp_path, table1):
      ["identify", "--init-smoothing", "0"]),
     (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, init_smoothing="wide"),
      ["identify", "--init-smoothing", "wide"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, loose_continuity=2),
+     ["identify", "--loose-continuity", "2"]),
+    (lambda t, c: trms.identify(data("logs/train_prbs.csv"), t, loose_continuity="loose"),
+     ["identify", "--loose-continuity", "loose"]),
     (lambda t, c: trms.validate(t, c, data("scenarios/fig4.yaml"), estimator=c),
      ["validate", "--estimator", "CONTROLLER"]),
 ])

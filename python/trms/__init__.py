@@ -68,7 +68,7 @@ def identify(logs, params, validate=(), **options) -> IdentifyResult:
     """`trms identify` (apps/stages.h RunIdentify) on the training logs (paths)
     from the starting parameters (Params or a path), with held-out logs
     `validate`. Options are the CLI's flags: free, fix, first_stage_fix,
-    bound, segment, loose_continuity,
+    bound, segment, loose_continuity (a ratio, 0 or "auto", as --loose-continuity),
     substeps, threads, max_iterations, loss, loss_scale, linear_solver, noise,
     channels, fit_offsets (["alpha_v", "alpha_h"]: per-log encoder offsets,
     report["offsets"]), fit_speed_scale (["omega_m", "omega_t"]: rotor speeds

@@ -216,7 +216,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
   j["inputs"] = {{"params", context.params_path},
                  {"logs", context.train_paths},
                  {"validate", context.validate_paths}};
-  const FitOptions& fo = options.fit;
+  const FitOptions fo = EffectiveFitOptions(options);
   json noise = json::object();
   for (int c = 0; c < kNx; ++c) {
     if (fo.noise_sigma[c] > 0) noise[StateName(c)] = fo.noise_sigma[c];
@@ -226,18 +226,18 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
     if (fo.quantization[c] > 0) quant[StateName(c)] = fo.quantization[c];
   }
   json first_stage_hold = json::array();
-  for (int i : r.fit_options.first_stage_hold) first_stage_hold.push_back(ParameterTable()[i].name);
+  for (int i : fo.first_stage_hold) first_stage_hold.push_back(ParameterTable()[i].name);
   j["options"] = {{"segment_seconds", fo.segment_seconds},
                   {"substeps", fo.substeps},
                   {"threads", fo.num_threads},
-                  {"max_iterations", r.fit_options.max_iterations},
+                  {"max_iterations", fo.max_iterations},
                   {"loss", LossTypeName(fo.loss)},
                   {"loss_scale", fo.loss_scale},
                   {"linear_solver", LinearSolverName(fo.linear_solver)},
                   {"noise", noise},
                   {"quantization", quant},
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
-                  {"loose_continuity_ratio", r.fit_options.loose_continuity_ratio},
+                  {"loose_continuity_ratio", fo.loose_continuity_ratio},
                   {"first_stage_hold", first_stage_hold},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
@@ -580,7 +580,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
     out << "; " << r.anchor_fit.message << " (not used)";
   }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
-  const FitOptions& fo = r.fit_options;
+  const FitOptions fo = EffectiveFitOptions(options);
   if (fo.loose_continuity_ratio > 0 || !fo.first_stage_hold.empty()) {
     out << "; continuation:";
     if (!fo.first_stage_hold.empty()) {

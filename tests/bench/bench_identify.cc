@@ -10,6 +10,8 @@
 // covariance_s (the parts), unidentifiable (count).
 // BM_IdentifyAuto2x60s: the same fit started from --init auto (the
 // equation-error start, counter init_s, plus the fit); target <= 10 s.
+// BM_IdentifyAuto2x60s_stiff: the same without the continuation that
+// --init auto runs by default (IdentifyOptions::loose_continuity_auto).
 // BM_Identify2x60s_1thread is the same fit on one thread: the baseline of the
 // threading gain, measured in the same run.
 #include <algorithm>
@@ -25,13 +27,15 @@ using namespace trms;
 
 std::string Source(const std::string& rel) { return std::string(TRMS_SOURCE_DIR) + "/" + rel; }
 
-void RunIdentify(benchmark::State& state, int threads, InitKind init = InitKind::kParams) {
+void RunIdentify(benchmark::State& state, int threads, InitKind init = InitKind::kParams,
+                 bool loose_continuity_auto = true) {
   const std::vector<IdentifyLog> train = {
       {"train_multisine.csv", ReadLog(Source("data/logs/train_multisine.csv"))},
       {"train_prbs.csv", ReadLog(Source("data/logs/train_prbs.csv"))}};
   IdentifyOptions o;
   o.fit.num_threads = threads;
   o.init = init;
+  o.loose_continuity_auto = loose_continuity_auto;
   IdentifyResult r;
   for (auto _ : state) {
     r = Identify(train, {}, NominalParameters(), ParameterSpec::Default(), o);
@@ -62,6 +66,17 @@ BENCHMARK(BM_Identify2x60s)->Iterations(1)->Repetitions(3)->Unit(benchmark::kSec
 // The same logs from the start computed by --init auto (init + fit).
 void BM_IdentifyAuto2x60s(benchmark::State& state) { RunIdentify(state, 2, InitKind::kAuto); }
 BENCHMARK(BM_IdentifyAuto2x60s)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+// The same without --init auto's continuation (the fits at the stiff
+// continuity throughout, as before session 16): the baseline of its cost.
+void BM_IdentifyAuto2x60s_stiff(benchmark::State& state) {
+  RunIdentify(state, 2, InitKind::kAuto, false);
+}
+BENCHMARK(BM_IdentifyAuto2x60s_stiff)
     ->Iterations(1)
     ->Repetitions(3)
     ->Unit(benchmark::kSecond)

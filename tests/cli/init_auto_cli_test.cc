@@ -61,6 +61,19 @@ TEST(InitAutoCli, ReportRecordsTheComputedStart) {
     EXPECT_EQ(j["solver"]["recentring_iterations"], 0);
   }
   EXPECT_THAT(Slurp(out), HasSubstr("--init auto"));
+  // --init auto runs the continuation by default (--loose-continuity auto:
+  // 0.1); 0 turns it off, and the report says which ran.
+  EXPECT_DOUBLE_EQ(j["options"]["loose_continuity_ratio"].get<double>(), 0.1);
+  EXPECT_THAT(r.out, HasSubstr("continuity loose (0.1 sigma) then 0.01 sigma"));
+  const auto off = RunTrms("identify --params " + kVoltage + " --init auto --log " + a +
+                               " --log " + b + " --threads 2 --loose-continuity 0 --out " + out +
+                               " --report " + report + " --quiet",
+                           dir);
+  ASSERT_EQ(off.exit_code, 0) << off.err;
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(Slurp(report))["options"]["loose_continuity_ratio"]
+                       .get<double>(),
+                   0.0);
+  EXPECT_THAT(off.out, ::testing::Not(HasSubstr("continuity loose")));
 }
 
 TEST(InitAutoCli, BadInitValueAndUnusableLogs) {
@@ -101,6 +114,16 @@ TEST(InitAutoCli, BadInitValueAndUnusableLogs) {
                            dir);
     EXPECT_EQ(s.exit_code, 2) << bad << ": " << s.err;
     EXPECT_THAT(s.err, HasSubstr("--init-smoothing")) << s.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // So does a continuation ratio outside [0.01, 1] (0 and auto aside).
+  for (const char* bad : {"2", "0.001", "-1", "loose"}) {
+    const auto s = RunTrms("identify --params " + kVoltage + " --init auto --loose-continuity " +
+                               bad + " --log " + log + " --out " + out + " --quiet",
+                           dir);
+    EXPECT_EQ(s.exit_code, 2) << bad << ": " << s.err;
+    EXPECT_THAT(s.err, HasSubstr("--loose-continuity: '" + std::string(bad) + "'")) << s.err;
+    EXPECT_EQ(CountLines(s.err), 1) << s.err;
     EXPECT_FALSE(fs::exists(out));
   }
 }

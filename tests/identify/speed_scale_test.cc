@@ -11,6 +11,7 @@
 #include "trms/errors.h"
 #include "trms/experiment.h"
 #include "trms/fit.h"
+#include "trms/identify.h"
 #include "trms/speed_scale.h"
 
 namespace trms {
@@ -272,6 +273,68 @@ TEST(SearchSpeedScale, FitFromTheCouplingStartConverges) {
     EXPECT_LE(std::abs(fit.estimate[i] - truth[i]), 3 * fit.std_error[q] + 1e-12)
         << ParameterTable()[i].name;
   }
+}
+
+// `init` auto runs the continuation by default (IdentifyOptions::
+// loose_continuity_auto at kAutoLooseContinuity). Two 6 s PRBS logs, seeds
+// 41, 42, both rotor speeds logged x 0.02: at the stiff continuity alone the
+// fit from the computed start stops at a local minimum (measured: cost 3601
+// against 3171, s^2 1.004, omega_m 44.15 +- 0.49, constants up to 30 sigma
+// off; docs/identify.md); with the continuation it reaches the optimum of the
+// fit from the truth and the true scales (to Ceres' own convergence): the
+// cost within that fit's one-standard-error region, both scales and every
+// determined constant within a standard error of that fit's, the scales
+// within 3 of 50.
+TEST(AutoContinuation, ReachesTheOptimumOfTheFitFromTheTruthOnShortTachoLogs) {
+  const Parameters truth = Example();
+  const ParameterSpec spec = ParameterSpec::Default(truth.structure);
+  std::vector<IdentifyLog> logs;
+  for (uint64_t seed : {41, 42}) {
+    logs.push_back({"tacho_" + std::to_string(seed), MakeLog(truth, seed, 6.0, 0.02, 0.02)});
+  }
+  FitOptions ro;
+  ro.num_threads = 2;
+  ro.fit_speed_scale[kOmegaM] = ro.fit_speed_scale[kOmegaT] = true;
+  ro.speed_scale_start[kOmegaM] = ro.speed_scale_start[kOmegaT] = 50;
+  ro.stagnation_cost_change = 0;
+  const FitResult ref =
+      FitParameters({{"a", &logs[0].log}, {"b", &logs[1].log}}, truth, spec, ro);
+  ASSERT_TRUE(ref.ok()) << ref.message;
+
+  IdentifyOptions o;
+  o.init = InitKind::kAuto;
+  o.fit.num_threads = 2;
+  o.fit.fit_speed_scale = ro.fit_speed_scale;
+  o.validate_training = false;
+  const IdentifyResult r = Identify(logs, {}, truth, spec, o);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(EffectiveFitOptions(o).loose_continuity_ratio, kAutoLooseContinuity);
+  const FitResult& fit = r.fit;
+  // Within the reference's one-standard-error region: chi^2 = 2 cost at
+  // most 1 above its minimum (the statistical stop ends a few tenths of a
+  // standard error short along the flattest direction: measured 0.20).
+  EXPECT_GE(fit.solver.final_cost, ref.solver.final_cost - 1e-6 * ref.solver.final_cost);
+  EXPECT_LE(fit.solver.final_cost, ref.solver.final_cost + 0.5);
+  for (int c : {kOmegaM, kOmegaT}) {
+    ASSERT_TRUE(fit.speed_scale_determined[c]) << StateName(c);
+    const double se = fit.speed_scale_std_error[c];
+    EXPECT_LE(std::abs(fit.speed_scale[c] - ref.speed_scale[c]), se) << StateName(c);
+    EXPECT_LE(std::abs(fit.speed_scale[c] - 50), 3 * se)
+        << StateName(c) << " " << fit.speed_scale[c] << " +- " << se;
+  }
+  ASSERT_EQ(fit.free, ref.free);
+  for (size_t q = 0; q < fit.free.size(); ++q) {
+    const int i = fit.free[q];
+    if (!fit.IsIdentifiable(i) || !std::isfinite(fit.std_error[q])) continue;
+    EXPECT_LE(std::abs(fit.estimate[i] - ref.estimate[i]), fit.std_error[q])
+        << ParameterTable()[i].name << " " << fit.estimate[i] << " against " << ref.estimate[i];
+  }
+
+  // Without it, the same start ends at the local minimum.
+  o.loose_continuity_auto = false;
+  const IdentifyResult stiff = Identify(logs, {}, truth, spec, o);
+  ASSERT_TRUE(stiff.fit.ok()) << stiff.message;
+  EXPECT_GT(stiff.fit.solver.final_cost, 1.1 * ref.solver.final_cost);
 }
 
 TEST(ParseSpeedScaleChannels, NamesTheFieldAndTheValue) {

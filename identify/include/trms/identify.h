@@ -71,6 +71,11 @@ struct IdentifyOptions {
   // that fit fails or leaves s^2 > 1.2; the converged fit of lower cost is
   // kept); false: init_options.smoothing_sigma as given.
   bool init_smoothing_auto = true;
+  // `init` auto: the fits run the continuation (FitOptions::
+  // loose_continuity_ratio) at kAutoLooseContinuity when fit.
+  // loose_continuity_ratio is 0; false: fit.loose_continuity_ratio as given
+  // (0: none). EffectiveFitOptions applies it.
+  bool loose_continuity_auto = true;
   bool auto_fix = false;
   int max_auto_fix_rounds = 3;
   double x0_window_seconds = 2.0;  // held-out logs: x0 fitted on this first part [s]
@@ -82,6 +87,18 @@ struct IdentifyOptions {
   SimulatorOptions simulator = ValidationSimulatorOptions();
   bool IsValid(std::string* why) const;
 };
+
+// `init` auto's continuity ratio of the continuation's early stages
+// (loose_continuity_auto). Measured (docs/identify.md "The continuation as
+// init auto's default"): from the computed start it reaches the optimum of a
+// fit from the truth on every log set measured, where the stiff continuity
+// alone stopped at a local minimum on two 6 s logs (s^2 1.004 against the
+// truth's 0.884); a ratio of 1 stops short of it on 2 x 20 s logs.
+inline constexpr double kAutoLooseContinuity = 0.1;
+
+// The fit options the fits of Identify run with: options.fit, the
+// continuation's ratio set by loose_continuity_auto under `init` auto.
+FitOptions EffectiveFitOptions(const IdentifyOptions& options);
 
 struct FitRound {
   int iterations = 0;
@@ -120,7 +137,6 @@ struct IdentifyResult {
   bool speed_scale_searched = false;
   SpeedScaleSearch speed_scale_search;
   AnchorFit anchor_fit;    // --init auto of a voltage model
-  FitOptions fit_options;  // the fit options the fits ran with (progress cleared)
   std::vector<double> init_smoothing_tried;  // --init auto, smoothing chosen: the widths tried [s]
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
