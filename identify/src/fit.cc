@@ -419,7 +419,12 @@ std::vector<size_t> SegmentBounds(size_t n, size_t per_segment) {
 // fraction of their standard errors. After `count` such successful iterations
 // in a row the fit has converged statistically; what still moves is a
 // direction the data do not determine (it runs along a flat valley), which
-// the identifiability analysis then flags.
+// the identifiability analysis then flags. An iteration counts only if the
+// decrease still to come, extrapolated geometrically from its decrease and
+// the one before, is below `stagnation` too: a crawl along a curved valley
+// lowers the cost by a little each iteration, barely shrinking, and adds up
+// (measured in docs/identify.md "Stopping": a stop there left constants
+// reported determined 1.7 sigma from the optimum).
 class FitCallback : public ceres::IterationCallback {
  public:
   FitCallback(std::function<void(const FitIteration&)> fn, double stagnation, int count,
@@ -440,7 +445,18 @@ class FitCallback : public ceres::IterationCallback {
       fn_(it);
     }
     if (stagnation_ > 0 && s.iteration > 0 && s.step_is_successful) {
-      small_ = s.cost >= cost_floor_ && s.cost_change < stagnation_ ? small_ + 1 : 0;
+      // A crawl: successive decreases that barely shrink add up. The
+      // decrease still to come, were they to shrink geometrically at the
+      // rate of the last two, must be below `stagnation` as well.
+      const double d = s.cost_change;
+      double rest = 0;
+      if (prev_ > 0 && d > 0) {
+        const double r = d / prev_;
+        rest = r < 1 ? d * r / (1 - r) : std::numeric_limits<double>::infinity();
+      }
+      prev_ = d;
+      const bool crawl = rest >= stagnation_;
+      small_ = s.cost >= cost_floor_ && d < stagnation_ && !crawl ? small_ + 1 : 0;
       if (small_ >= count_) {
         stopped_ = true;
         return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
@@ -456,6 +472,7 @@ class FitCallback : public ceres::IterationCallback {
   int count_;
   double cost_floor_;
   int small_ = 0;
+  double prev_ = 0;
   bool stopped_ = false;
 };
 

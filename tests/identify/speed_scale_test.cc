@@ -330,11 +330,13 @@ TEST(AutoContinuation, ReachesTheOptimumOfTheFitFromTheTruthOnShortTachoLogs) {
         << ParameterTable()[i].name << " " << fit.estimate[i] << " against " << ref.estimate[i];
   }
 
-  // Without it, the same start ends at the local minimum.
+  // Without it, the same start ends at the local minimum (cost 3601.2) or,
+  // from there, fails (the fit proper after the anchor fit, measured since
+  // the statistical stop waits out crawls).
   o.loose_continuity_auto = false;
   const IdentifyResult stiff = Identify(logs, {}, truth, spec, o);
-  ASSERT_TRUE(stiff.fit.ok()) << stiff.message;
-  EXPECT_GT(stiff.fit.solver.final_cost, 1.1 * ref.solver.final_cost);
+  EXPECT_TRUE(!stiff.fit.ok() || stiff.fit.solver.final_cost > 1.1 * ref.solver.final_cost)
+      << stiff.fit.solver.final_cost;
 }
 
 TEST(ParseSpeedScaleChannels, NamesTheFieldAndTheValue) {

@@ -167,8 +167,10 @@ struct FitOptions {
   double gradient_tolerance = 1e-10;
   // Statistical stopping rule (FitCallback in fit.cc): stop when, at the noise
   // level (cost >= 0.1 m/2), `stagnation_iterations` successive iterations
-  // each lower the cost (= chi^2 / 2) by less than stagnation_cost_change.
-  // 0 disables it (noise-free data, where the cost is far below m/2 anyway).
+  // each lower the cost (= chi^2 / 2) by less than stagnation_cost_change,
+  // and so would the rest, extrapolated from the last two decreases (not a
+  // crawl). 0 disables it (noise-free data, where the cost is far below m/2
+  // anyway).
   double stagnation_cost_change = 0.05;
   int stagnation_iterations = 3;
   LossType loss = LossType::kNone;
