@@ -23,6 +23,7 @@
 #include "trms/symmetric_eigen.h"
 
 #include "speed_scale_block.h"
+#include "stagnation_rule.h"
 
 namespace trms {
 
@@ -412,24 +413,12 @@ std::vector<size_t> SegmentBounds(size_t n, size_t per_segment) {
   return b;
 }
 
-// Progress lines, and the statistical stopping rule: at the noise level
-// (cost >= 0.1 m / 2, m measurements, the residuals being in units of their
-// noise) an iteration that lowers the cost by less than `stagnation` changes
-// chi^2 = 2 cost by less than 2 stagnation: the parameters move by a small
-// fraction of their standard errors. After `count` such successful iterations
-// in a row the fit has converged statistically; what still moves is a
-// direction the data do not determine (it runs along a flat valley), which
-// the identifiability analysis then flags. An iteration counts only if the
-// decrease still to come, extrapolated geometrically from its decrease and
-// the one before, is below `stagnation` too: a crawl along a curved valley
-// lowers the cost by a little each iteration, barely shrinking, and adds up
-// (measured in docs/identify.md "Stopping": a stop there left constants
-// reported determined 1.7 sigma from the optimum).
+// Progress lines, and the statistical stopping rule (stagnation_rule.h).
 class FitCallback : public ceres::IterationCallback {
  public:
   FitCallback(std::function<void(const FitIteration&)> fn, double stagnation, int count,
               double cost_floor)
-      : fn_(std::move(fn)), stagnation_(stagnation), count_(count), cost_floor_(cost_floor) {}
+      : fn_(std::move(fn)), rule_(stagnation, count, cost_floor) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (fn_) {
       FitIteration it;
@@ -444,23 +433,9 @@ class FitCallback : public ceres::IterationCallback {
       it.successful = s.step_is_successful;
       fn_(it);
     }
-    if (stagnation_ > 0 && s.iteration > 0 && s.step_is_successful) {
-      // A crawl: successive decreases that barely shrink add up. The
-      // decrease still to come, were they to shrink geometrically at the
-      // rate of the last two, must be below `stagnation` as well.
-      const double d = s.cost_change;
-      double rest = 0;
-      if (prev_ > 0 && d > 0) {
-        const double r = d / prev_;
-        rest = r < 1 ? d * r / (1 - r) : std::numeric_limits<double>::infinity();
-      }
-      prev_ = d;
-      const bool crawl = rest >= stagnation_;
-      small_ = s.cost >= cost_floor_ && d < stagnation_ && !crawl ? small_ + 1 : 0;
-      if (small_ >= count_) {
-        stopped_ = true;
-        return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-      }
+    if (s.iteration > 0 && s.step_is_successful && rule_.Stop(s.cost, s.cost_change)) {
+      stopped_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     }
     return ceres::SOLVER_CONTINUE;
   }
@@ -468,11 +443,7 @@ class FitCallback : public ceres::IterationCallback {
 
  private:
   std::function<void(const FitIteration&)> fn_;
-  double stagnation_;
-  int count_;
-  double cost_floor_;
-  int small_ = 0;
-  double prev_ = 0;
+  StagnationRule rule_;
   bool stopped_ = false;
 };
 
