@@ -376,7 +376,7 @@ bool SolveLyapunovElimination(Ws& ws) {
   // system's condition number is that of the operator itself; Gaussian
   // elimination with partial pivoting. The cost grows as n^6, hence N <= 12.
   constexpr int kS = Ws::kS;
-  auto index = [n](int i, int j) {  // i >= j, column-major lower triangle
+  auto index = [](int i, int j) {  // i >= j, column-major lower triangle
     return j * n - j * (j - 1) / 2 + (i - j);
   };
   // Column (i, j) of L is the coordinate vector of Ac'E + E Ac, E the basis
