@@ -141,11 +141,9 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
   o.loose_continuity_auto = a.loose_continuity == "auto";
   if (!o.loose_continuity_auto) {
     const std::vector<double> v = ParseNumberList("--loose-continuity", a.loose_continuity);
-    if (v.size() != 1 || !(v[0] == 0 || (v[0] >= o.fit.continuity_sigma_ratio && v[0] <= 1))) {
-      char lo[32];
-      std::snprintf(lo, sizeof lo, "%g", o.fit.continuity_sigma_ratio);
+    if (v.size() != 1 || !LooseContinuityRatioValid(v[0], o.fit.continuity_sigma_ratio)) {
       throw InputError("--loose-continuity: '" + a.loose_continuity + "' is not a RATIO in [" +
-                       lo + ", 1], 0 (off) or auto");
+                       FormatG(o.fit.continuity_sigma_ratio) + ", 1], 0 (off) or auto");
     }
     o.fit.loose_continuity_ratio = v[0];
   }
@@ -301,8 +299,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--loose-continuity", args->loose_continuity,
                   "Fit first with the continuity defects weighted RATIO x the noise (1: as the "
                   "measurements), then tightened by sqrt(10) a stage to 0.01: widens the basin "
-                  "of a far start or of logs that miss states (angles-only); 0: off; auto: 0.1 "
-                  "under --init auto, off under --init params (docs/identify.md)")
+                  "of a far start or of logs that miss states (angles-only); 0: off; auto: " +
+                      FormatG(kAutoLooseContinuity) +
+                      " under --init auto, off under --init params (docs/identify.md)")
       ->capture_default_str();
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "

@@ -193,6 +193,10 @@ const char* RecentringName(Recentring r) {
   return "?";
 }
 
+bool LooseContinuityRatioValid(double loose_ratio, double continuity_sigma_ratio) {
+  return loose_ratio == 0 || (loose_ratio >= continuity_sigma_ratio && loose_ratio <= 1);
+}
+
 bool FitOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
@@ -222,8 +226,7 @@ bool FitOptions::IsValid(std::string* why) const {
   }
   if (!(continuity_sigma_ratio > 0 && continuity_sigma_ratio <= 1))
     return fail("continuity sigma ratio must be in (0, 1]");
-  if (!(loose_continuity_ratio == 0 ||
-        (loose_continuity_ratio >= continuity_sigma_ratio && loose_continuity_ratio <= 1)))
+  if (!LooseContinuityRatioValid(loose_continuity_ratio, continuity_sigma_ratio))
     return fail("loose continuity ratio must be 0 (off) or in [continuity sigma ratio, 1]");
   if (!(identifiability_threshold > 0 && std::isfinite(identifiability_threshold)))
     return fail("identifiability threshold must be > 0");

@@ -212,12 +212,18 @@ struct FitOptions {
   // continuity_sigma_ratio: a continuation that widens the basin of a fit
   // whose logs miss states (angles-only logs: with stiff continuity the
   // iterations creep; docs/identify.md). 0: off.
+  // (LooseContinuityRatioValid: 0, or in [continuity_sigma_ratio, 1].)
   double loose_continuity_ratio = 0;
   double identifiability_threshold = 0.5;  // relative std error above: not determined
   double rank_tolerance = 1e-8;            // sigma_k / sigma_max below: exact null direction
   std::function<void(const FitIteration&)> progress;  // may be empty
   bool IsValid(std::string* why) const;
 };
+
+// The range FitOptions::IsValid accepts for loose_continuity_ratio: 0 (off),
+// or a ratio in [continuity_sigma_ratio, 1]. Apart, so that a caller parsing
+// a user's value (the CLI) names its own flag in the error.
+bool LooseContinuityRatioValid(double loose_ratio, double continuity_sigma_ratio);
 
 enum class FitStatus {
   kConverged,       // Ceres converged (function, gradient or parameter tolerance)

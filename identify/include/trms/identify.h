@@ -97,7 +97,12 @@ struct IdentifyOptions {
 inline constexpr double kAutoLooseContinuity = 0.1;
 
 // The fit options the fits of Identify run with: options.fit, the
-// continuation's ratio set by loose_continuity_auto under `init` auto.
+// continuation's ratio set by loose_continuity_auto under `init` auto. A
+// caller whose fit.continuity_sigma_ratio is already >= kAutoLooseContinuity
+// (only the C++ API can set it) gets no continuation: there is nothing
+// looser to start from, and a ratio below the last stage's would be invalid
+// (LooseContinuityRatioValid). The report's options.loose_continuity_ratio
+// is the ratio these options carry.
 FitOptions EffectiveFitOptions(const IdentifyOptions& options);
 
 struct FitRound {
