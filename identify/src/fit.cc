@@ -1641,15 +1641,37 @@ void AssessResidualLevel(FitResult* res) {
   }
 }
 
-}  // namespace
+// Replaces the guessed segment states and zero offsets of the logs that
+// `warm` fitted with the same segments (FitParameters' warm-start overload).
+void WarmStart(const std::vector<LogEstimate>& warm, FitProblem* fp) {
+  for (PreparedLog& pl : fp->logs) {
+    const LogEstimate* w = nullptr;
+    for (const LogEstimate& le : warm) {
+      if (le.name == pl.name) w = &le;
+    }
+    if (!w || w->segment_states.size() != pl.NumSegments() ||
+        !std::equal(w->segment_starts.begin(), w->segment_starts.end(), pl.bounds.begin())) {
+      continue;
+    }
+    for (size_t j = 0; j < pl.NumSegments(); ++j) {
+      for (int i = 0; i < kNx; ++i) pl.State(j)[i] = w->segment_states[j](i);
+    }
+    for (size_t q = 0; q < pl.offset_channels.size(); ++q) {
+      const int c = pl.offset_channels[q];
+      if (w->offset_fitted[c] && std::isfinite(w->offset[c])) pl.offsets[q] = w->offset[c];
+    }
+  }
+}
 
-FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
-                        const ParameterSpec& spec, const FitOptions& options) {
+FitResult FitParametersFrom(const std::vector<FitLog>& logs, const Parameters& start,
+                            const ParameterSpec& spec, const FitOptions& options,
+                            const std::vector<LogEstimate>* warm) {
   FitResult res;
   // Rotor-speed scales (speed_scale.h): the fit runs on the logs at the start scale.
   const SpeedScaleInput scaled = PrepareSpeedScaleInput(logs, options);
   const FitOptions& o = scaled.active() ? scaled.options : options;
   FitProblem fp = SetUpFit(scaled.active() ? scaled.fit_logs : logs, start, spec, o, &res);
+  if (warm) WarmStart(*warm, &fp);
   fp.speed.Init(scaled, fp.measurements, &res.dof);
   const ceres::Solver::Summary summary = SolveFit(spec, o, &fp, &res);
   CollectEstimate(spec, &fp, &res);
@@ -1693,6 +1715,19 @@ FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start
   ParameterCovariance(C, fp.layout, id, &res);
   AssessResidualLevel(&res);
   return res;
+}
+
+}  // namespace
+
+FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
+                        const ParameterSpec& spec, const FitOptions& options) {
+  return FitParametersFrom(logs, start, spec, options, nullptr);
+}
+
+FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
+                        const ParameterSpec& spec, const FitOptions& options,
+                        const std::vector<LogEstimate>& warm) {
+  return FitParametersFrom(logs, start, spec, options, &warm);
 }
 
 InitialStateEstimate EstimateInitialState(const Log& log, const Parameters& p,

@@ -128,7 +128,8 @@ FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& firs
                           const ParameterSpec& spec, const FitOptions& options) {
   FitOptions o = options;
   o.speed_scale_start = ScaleStart(first, options);
-  FitResult again = FitParameters(logs, first.estimate, spec, o);
+  // From the first fit's segment states: the repeat starts at its optimum.
+  FitResult again = FitParameters(logs, first.estimate, spec, o, first.logs);
   if (!again.ok()) {
     FitResult kept = first;
     kept.solver.recentring = Recentring::kRepeatFailed;
@@ -161,9 +162,11 @@ FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& firs
 // free), the same fit reached the truth's cost; its estimate x b2 (file) /
 // b2 (fit) on every torque constant is the same motion at the file's scale,
 // and the fit proper starts there.
+// On success *rescaled and *states (its segment states and offsets, the same
+// motion at the file's scale) are the fit proper's start.
 AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters& start,
                                const ParameterSpec& spec, FitOptions* options,
-                               Parameters* rescaled) {
+                               Parameters* rescaled, std::vector<LogEstimate>* states) {
   AnchorFit a;
   if (start.structure.input != InputKind::kVoltage || spec.free[kB2] || !spec.free[kA1] ||
       !(start[kB2] > 0)) {
@@ -204,6 +207,7 @@ AnchorFit AnchorAtPitchInertia(const std::vector<FitLog>& logs, const Parameters
   }
   a.ok = true;
   *rescaled = p;
+  *states = f.logs;
   options->speed_scale_start = ScaleStart(f, *options);  // rotor-speed scales are not torques
   return a;
 }
@@ -253,11 +257,16 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   }
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
+  std::vector<LogEstimate> anchor_states;  // empty: the first round guesses its states
   if (options.init == InitKind::kAuto) {
-    out.anchor_fit = AnchorAtPitchInertia(fit_logs, anchor, spec, &fit_options, &round_start);
+    out.anchor_fit =
+        AnchorAtPitchInertia(fit_logs, anchor, spec, &fit_options, &round_start, &anchor_states);
   }
   for (int round = 0;; ++round) {
-    out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options);
+    // Later rounds start from an estimate with constants reset to the anchor,
+    // whose motion no earlier fit's states follow: guessed from the logs.
+    out.fit = round == 0 ? FitParameters(fit_logs, round_start, round_spec, fit_options, anchor_states)
+                         : FitParameters(fit_logs, round_start, round_spec, fit_options);
     // Only from --init auto's computed start, where a far start comes from: a
     // start the user gave stays the analysis's unit (with --auto-fix on short
     // angles-only logs from Table I the repeat changed which constants the

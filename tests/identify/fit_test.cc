@@ -17,6 +17,7 @@
 #include "trms/experiment.h"
 #include "trms/fit.h"
 #include "trms/identify.h"
+#include "trms/offsets.h"
 #include "trms/shooting.h"
 #include "trms/validation.h"
 
@@ -475,6 +476,49 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   ASSERT_TRUE(user.ok) << user.message;
   EXPECT_EQ(user.fit.solver.recentring, Recentring::kNone);
   EXPECT_EQ(user.fit.solver.recentring_iterations, 0);
+}
+
+// The warm-start overload: from a converged fit's estimate and its segment
+// states and encoder offsets the fit starts at that fit's optimum; a log the
+// earlier fit does not name is guessed from the logs as before.
+TEST(Fit, AWarmStartFromAConvergedFitStartsAtItsOptimum) {
+  const Parameters truth = Truth();
+  const double seconds = 6.0;  // 0.6 s in Release: the same logs under the sanitizers
+  Log a = MakeLog(truth, ExcitationType::kMultisine, 1, seconds, 0.001);
+  Log b = MakeLog(truth, ExcitationType::kPrbs, 2, seconds, 0.001);
+  for (Log* l : {&a, &b}) {
+    for (StateVector& x : l->x) x(kAlphaV) += 0.05;  // an encoder zero the fit must find
+  }
+  FitOptions o;
+  o.num_threads = 2;
+  o.fit_offsets = ParseOffsetChannels("alpha_v");
+  const std::vector<FitLog> logs = {{"a", &a}, {"b", &b}};
+  const FitResult first = FitParameters(logs, NominalParameters(), ParameterSpec::Default(), o);
+  ASSERT_TRUE(first.ok()) << first.message;
+  ASSERT_TRUE(first.logs[0].offset_fitted[kAlphaV]);
+  // (On 6 s logs the pitch offset trades against the gravity terms b1, b2:
+  // its value is not the point here, only that it is carried over.)
+  EXPECT_GT(std::abs(first.logs[0].offset[kAlphaV]), 1e-3);
+
+  const FitResult warm =
+      FitParameters(logs, first.estimate, ParameterSpec::Default(), o, first.logs);
+  ASSERT_TRUE(warm.ok()) << warm.message;
+  // The same problem at the same point: the same cost, to rounding.
+  EXPECT_NEAR(warm.solver.initial_cost, first.solver.final_cost, 1e-9 * first.solver.final_cost);
+  EXPECT_LE(warm.solver.final_cost, first.solver.final_cost * (1 + 1e-9));
+  // The first fit's statistical stop leaves a little to gain; the warm fit
+  // goes on from there rather than starting over.
+  EXPECT_LT(warm.solver.iterations, first.solver.iterations);
+
+  // States guessed from the logs (no earlier fit, or one whose logs are
+  // named otherwise) start far above the optimum.
+  const FitResult cold = FitParameters(logs, first.estimate, ParameterSpec::Default(), o);
+  std::vector<LogEstimate> renamed = first.logs;
+  for (LogEstimate& le : renamed) le.name += "_other";
+  const FitResult unmatched =
+      FitParameters(logs, first.estimate, ParameterSpec::Default(), o, renamed);
+  EXPECT_GT(cold.solver.initial_cost, 2 * first.solver.final_cost);
+  EXPECT_EQ(unmatched.solver.initial_cost, cold.solver.initial_cost);
 }
 
 // ---------------------------------------------------------------------------

@@ -354,6 +354,20 @@ struct FitLog {
 FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
                         const ParameterSpec& spec, const FitOptions& options);
 
+// The same fit started from the segment states and encoder offsets of an
+// earlier fit on the same logs (`warm`: its FitResult::logs) instead of the
+// guess from the logs (GuessStates, offsets 0). A log of `warm` is used when
+// its name and segment starts match this fit's; the others are guessed. The
+// states are physical (rad/s for a rotor speed at any speed scale), so they
+// stay valid across a change of speed_scale_start, and across a change of
+// every torque-scale constant by one factor (the motion is the same).
+// trms::Identify hands the fit proper the anchor fit's states this way, and
+// the repeat from a far estimate its first fit's: re-guessed from the logs,
+// the fit proper after the anchor restarted at ~1e5 x the anchor's cost.
+FitResult FitParameters(const std::vector<FitLog>& logs, const Parameters& start,
+                        const ParameterSpec& spec, const FitOptions& options,
+                        const std::vector<LogEstimate>& warm);
+
 // sigma estimate of white noise on a smooth signal (see the header comment);
 // 0 for fewer than 3 samples.
 double EstimateNoiseSigma(const std::vector<double>& y);
