@@ -10,8 +10,10 @@
 #include "cli_util.h"
 #include "commands.h"
 #include "trms/errors.h"
+#include "trms/solver_logging.h"
 
 int main(int argc, char** argv) {
+  trms::QuietSolverLogging();
   CLI::App app{
       "trms: identification, adaptive receding-horizon LQR, tuning and validation for the\n"
       "Twin Rotor MIMO System. Run 'trms <command> --help' for a command's options."};

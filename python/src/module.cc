@@ -10,6 +10,7 @@
 #include "trms/excitation.h"
 #include "trms/experiment.h"
 #include "trms/io.h"
+#include "trms/solver_logging.h"
 #include "trms/closed_loop.h"
 #include "trms/scenario.h"
 #include "trms/simulator.h"
@@ -401,6 +402,7 @@ PYBIND11_MODULE(_trms, m) {
   m.doc() = "trms: identification, adaptive RH-LQR control, tuning and validation of the "
             "Twin Rotor MIMO System (C++ library bindings)";
   namespace pb = trms::py_bind;
+  trms::QuietSolverLogging();
   pybind11::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
