@@ -14,12 +14,6 @@
 
 namespace trms::app {
 
-std::string FormatG(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 std::vector<double> ParseNumberList(const std::string& flag, const std::string& text) {
   std::vector<double> out;
   std::istringstream ss(text);

@@ -18,9 +18,6 @@ namespace trms::app {
 // "a,b,c" -> numbers; throws InputError naming the flag and the bad field.
 std::vector<double> ParseNumberList(const std::string& flag, const std::string& text);
 
-// A number as printf's %g writes it (help texts and messages: 0.1, 1e-06).
-std::string FormatG(double v);
-
 // Six comma-separated numbers -> a state; throws InputError.
 StateVector ParseState(const std::string& flag, const std::string& text);
 

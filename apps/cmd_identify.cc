@@ -143,7 +143,7 @@ int RunIdentify(const IdentifyArgs& a, std::ostream& out, IdentifyResult* result
     const std::vector<double> v = ParseNumberList("--loose-continuity", a.loose_continuity);
     if (v.size() != 1 || !LooseContinuityRatioValid(v[0], o.fit.continuity_sigma_ratio)) {
       throw InputError("--loose-continuity: '" + a.loose_continuity + "' is not a RATIO in [" +
-                       FormatG(o.fit.continuity_sigma_ratio) + ", 1], 0 (off) or auto");
+                       FormatDouble(o.fit.continuity_sigma_ratio) + ", 1], 0 (off) or auto");
     }
     o.fit.loose_continuity_ratio = v[0];
   }
@@ -300,7 +300,7 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "Fit first with the continuity defects weighted RATIO x the noise (1: as the "
                   "measurements), then tightened by sqrt(10) a stage to 0.01: widens the basin "
                   "of a far start or of logs that miss states (angles-only); 0: off; auto: " +
-                      FormatG(kAutoLooseContinuity) +
+                      FormatDouble(kAutoLooseContinuity) +
                       " under --init auto, off under --init params (docs/identify.md)")
       ->capture_default_str();
   sub->add_option("--bound", args->bounds,

@@ -1650,6 +1650,7 @@ void WarmStart(const std::vector<LogEstimate>& warm, FitProblem* fp) {
       if (le.name == pl.name) w = &le;
     }
     if (!w || w->segment_states.size() != pl.NumSegments() ||
+        w->segment_starts.size() != pl.NumSegments() ||
         !std::equal(w->segment_starts.begin(), w->segment_starts.end(), pl.bounds.begin())) {
       continue;
     }

@@ -258,6 +258,7 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   ParameterSpec round_spec = spec;
   Parameters round_start = anchor;
   std::vector<LogEstimate> anchor_states;  // empty: the first round guesses its states
+  const std::vector<LogEstimate> none;
   if (options.init == InitKind::kAuto) {
     out.anchor_fit =
         AnchorAtPitchInertia(fit_logs, anchor, spec, &fit_options, &round_start, &anchor_states);
@@ -265,8 +266,8 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   for (int round = 0;; ++round) {
     // Later rounds start from an estimate with constants reset to the anchor,
     // whose motion no earlier fit's states follow: guessed from the logs.
-    out.fit = round == 0 ? FitParameters(fit_logs, round_start, round_spec, fit_options, anchor_states)
-                         : FitParameters(fit_logs, round_start, round_spec, fit_options);
+    out.fit = FitParameters(fit_logs, round_start, round_spec, fit_options,
+                            round == 0 ? anchor_states : none);
     // Only from --init auto's computed start, where a far start comes from: a
     // start the user gave stays the analysis's unit (with --auto-fix on short
     // angles-only logs from Table I the repeat changed which constants the
