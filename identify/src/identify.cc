@@ -16,7 +16,8 @@ namespace {
 // warning: its fit % then says more about the experiment than the model.
 constexpr double kNoiseLimitWarningPercent = 95.0;
 // `init` auto's smoothing widths when left to it [s], and the residual
-// variance above which the second is tried (a fit at the noise has ~1).
+// variance above which the second is tried (a fit at the noise has ~1; the
+// second is also tried when the residual tests flag a channel).
 constexpr double kAutoSmoothing[2] = {0.04, 0.1};
 constexpr double kAutoSmoothingRetryS2 = 1.2;
 }  // namespace
@@ -453,16 +454,21 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
     return IdentifyOnce(train, validate, start, spec, options);
   }
   // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
-  // wider one when that fit failed or left s^2 above kAutoSmoothingRetryS2;
-  // the converged fit of lower cost is kept (measured, docs/identify.md: the
-  // narrow kernel fits open-loop 2 x 20 s tacho logs and the wide one does
-  // not; the wide one fits 2 x 6 s tacho logs and closed-loop encoder logs,
-  // where the narrow one ends in local minima).
+  // wider one when that fit failed, left s^2 above kAutoSmoothingRetryS2 or
+  // left residuals the tests flag; the converged fit of lower cost is kept
+  // (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
+  // tacho logs and the wide one does not; the wide one fits 2 x 6 s tacho
+  // logs and closed-loop encoder logs, where the narrow one ends in local
+  // minima -- one of them at s^2 1.004, the noise level, that only the
+  // residual tests tell from the optimum).
   IdentifyOptions o = options;
   o.init_options.smoothing_sigma = kAutoSmoothing[0];
   IdentifyResult first = IdentifyOnce(train, validate, start, spec, o);
   first.init_smoothing_tried = {kAutoSmoothing[0]};
-  if (first.fit.ok() && first.fit.residual_variance <= kAutoSmoothingRetryS2) return first;
+  if (first.fit.ok() && first.fit.residual_variance <= kAutoSmoothingRetryS2 &&
+      first.missed_channels.empty()) {
+    return first;
+  }
   o.init_options.smoothing_sigma = kAutoSmoothing[1];
   IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
   const bool take_second =

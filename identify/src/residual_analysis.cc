@@ -88,7 +88,7 @@ ChannelResidualTest TestResiduals(int channel, const std::vector<double>& e_raw,
     for (size_t k = 0; k < u.size(); ++k) v[k] = u[k](j);
     uc[j] = Centered(v, &suu[j]);
     // An input constant to rounding carries no correlation.
-    if (see > 0 && suu[j] > 1e-24 * n) tested += M + 1;
+    if (see > 0 && suu[j] > 1e-24 * n) tested += M;
   }
   t.band_simultaneous =
       tested > 0 ? NormalQuantile(1 - 0.005 / tested) / std::sqrt(n) : t.band;
@@ -111,7 +111,8 @@ ChannelResidualTest TestResiduals(int channel, const std::vector<double>& e_raw,
     c.defined = true;
     const double norm = std::sqrt(see * suu[j]);
     for (int tau = -M; tau <= M; ++tau) c.values.push_back(Lagged(e, uc[j], tau) / norm);
-    Verdict(&c, 0, t.band, t.band_simultaneous);
+    // From tau = 1 (the header's "Tested lags"): lag 0 is reported only.
+    Verdict(&c, 1, t.band, t.band_simultaneous);
     t.pass = t.pass && c.pass;
   }
   return t;

@@ -74,6 +74,22 @@ TEST(ResidualTests, WhiteNoisePassesColouredAndInputDrivenFail) {
   EXPECT_FALSE(d.cross[0].pass);
   EXPECT_EQ(d.cross[0].max_lag, 3);  // the residual follows tau_m 3 samples late
   EXPECT_TRUE(d.cross[1].pass);
+  // A closed loop whose controller acts on the sample it logs: the input
+  // follows this sample's noise (lag 0) and earlier ones' (lags < 0), as it
+  // would for the true model. Reported, not tested.
+  std::vector<InputVector> fed(n);
+  for (size_t k = 0; k < n; ++k) {
+    fed[k] = InputVector(normal(rng) - 0.5 * white[k] - (k >= 1 ? 0.3 * white[k - 1] : 0.0),
+                         u[k](1));
+  }
+  const ChannelResidualTest cl = TestResiduals(0, white, fed);
+  EXPECT_TRUE(cl.pass) << cl.cross[0].max_abs << " at lag " << cl.cross[0].max_lag;
+  const auto At = [](const Correlation& c, int lag) {
+    return c.values[static_cast<size_t>(lag - c.lags.front())];
+  };
+  EXPECT_LT(At(cl.cross[0], 0), -cl.band_simultaneous);   // ~ -0.45
+  EXPECT_LT(At(cl.cross[0], -1), -cl.band_simultaneous);  // ~ -0.27
+  EXPECT_GE(cl.cross[0].max_lag, 1);
   // A constant input: no cross-correlation defined, not a failure.
   std::vector<InputVector> flat(n, InputVector(1.0, 2.0));
   const ChannelResidualTest f = TestResiduals(0, white, flat);

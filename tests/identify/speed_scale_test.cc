@@ -330,13 +330,18 @@ TEST(AutoContinuation, ReachesTheOptimumOfTheFitFromTheTruthOnShortTachoLogs) {
         << ParameterTable()[i].name << " " << fit.estimate[i] << " against " << ref.estimate[i];
   }
 
-  // Without it, the same start ends at the local minimum (cost 3601.2) or,
-  // from there, fails (the fit proper after the anchor fit, measured since
-  // the statistical stop waits out crawls).
+  // Without it, the same start ends in a local minimum at about the noise
+  // level (the 0.04 s smoothing's at cost 3601.19, s^2 1.004; the 0.1 s
+  // one's, which the residual tests' flag makes Identify try, at 3428.73,
+  // s^2 0.956: measured), hundreds above the optimum's cost and flagged by the
+  // residual tests -- or it fails.
   o.loose_continuity_auto = false;
   const IdentifyResult stiff = Identify(logs, {}, truth, spec, o);
-  EXPECT_TRUE(!stiff.fit.ok() || stiff.fit.solver.final_cost > 1.1 * ref.solver.final_cost)
-      << stiff.fit.solver.final_cost;
+  if (stiff.fit.ok()) {
+    EXPECT_GT(stiff.fit.solver.final_cost, ref.solver.final_cost + 100);
+    EXPECT_FALSE(stiff.missed_channels.empty());
+    EXPECT_EQ(stiff.init_smoothing_tried.size(), 2u);
+  }
 }
 
 TEST(ParseSpeedScaleChannels, NamesTheFieldAndTheValue) {

@@ -14,11 +14,15 @@
 // the largest |r| over the tested lags stays within the simultaneous 99 %
 // band (`band_simultaneous` = z / sqrt(N), z the normal quantile of
 // 1 - 0.005 / L, L the number of lags tested for that channel: Bonferroni).
-// Tested lags: r_ee at tau = 1 .. M, and r_eu at tau = 0 .. M for each excited
-// input (the residual's dependence on past and present inputs). Negative tau
-// (the input depending on past residuals) is reported but not tested: in a
-// closed-loop experiment the controller feeds the noise back into the input,
-// so that correlation is there even for the true model. A channel that fails
+// Tested lags: r_ee at tau = 1 .. M, and r_eu at tau = 1 .. M for each excited
+// input (the residual's dependence on past inputs). tau <= 0 (the input
+// depending on the present and past residuals) is reported but not tested: in
+// a closed-loop experiment the controller feeds the noise back into the
+// input, so that correlation is there even for the true model -- at tau = 0
+// too, when the controller acts on the sample it logs beside its output
+// (measured: |r_eu(0)| 0.23 on a closed-loop log of the true model, the band
+// 0.06). The model has no feedthrough (log row k's input acts from t_k on, so
+// y_k does not depend on it), so lag 0 holds nothing lags 1 .. M miss. A channel that fails
 // is one whose dynamics the model misses: the residual still holds structure
 // (autocorrelation) or input dependence (cross-correlation) beyond the noise.
 #pragma once
