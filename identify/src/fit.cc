@@ -163,6 +163,7 @@ const char* LinearSolverName(LinearSolver s) {
     case LinearSolver::kSparseSchur: return "sparse_schur";
     case LinearSolver::kDenseSchur: return "dense_schur";
     case LinearSolver::kIterativeSchur: return "iterative_schur";
+    case LinearSolver::kSparseNormalCholesky: return "sparse_normal_cholesky";
   }
   return "?";
 }
@@ -171,8 +172,9 @@ LinearSolver ParseLinearSolver(const std::string& name) {
   if (name == "sparse_schur") return LinearSolver::kSparseSchur;
   if (name == "dense_schur") return LinearSolver::kDenseSchur;
   if (name == "iterative_schur") return LinearSolver::kIterativeSchur;
+  if (name == "sparse_normal_cholesky") return LinearSolver::kSparseNormalCholesky;
   throw InputError("`linear_solver`: unknown solver '" + name +
-                   "' (expected sparse_schur, dense_schur or iterative_schur)");
+                   "' (expected sparse_schur, dense_schur, iterative_schur or sparse_normal_cholesky)");
 }
 
 const char* FitStatusName(FitStatus s) {
@@ -366,6 +368,18 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p) {
 
 namespace {
 
+// A run of FitProblem::blocks: a log's segment states or encoder offsets.
+struct BlockSpan {
+  double* ptr = nullptr;
+  size_t n = 0;
+  double* data() const { return ptr; }
+  size_t size() const { return n; }
+  bool empty() const { return n == 0; }
+  double* begin() const { return ptr; }
+  double* end() const { return ptr + n; }
+  double& operator[](size_t i) const { return ptr[i]; }
+};
+
 // A log prepared for the problem: channels, noise levels, segments, states.
 struct PreparedLog {
   const Log* log = nullptr;
@@ -377,9 +391,9 @@ struct PreparedLog {
   // the channel's noise level, or the typical one of an unmeasured state.
   std::array<double, kNx> continuity_level{};
   std::vector<size_t> bounds;  // segment boundaries b_0 = 0 < ... < b_S = n - 1
-  std::vector<double> states;  // 6 per segment (Ceres parameter blocks)
+  BlockSpan states;  // 6 per segment (Ceres parameter blocks)
   std::vector<int> offset_channels;  // encoder offsets (offsets.h), in this order
-  std::vector<double> offsets;       // their values [rad] (one Ceres block when non-empty)
+  BlockSpan offsets;                 // their values [rad] (one Ceres block when non-empty)
   size_t NumSegments() const { return bounds.size() - 1; }
   double* State(size_t j) { return states.data() + kNx * j; }
 };
@@ -537,7 +551,6 @@ std::vector<PreparedLog> PrepareLogs(const std::vector<FitLog>& logs, const Para
       used += pl.channels[c] ? 1 : 0;
       if (pl.channels[c] && o.fit_offsets[c]) pl.offset_channels.push_back(c);
     }
-    pl.offsets.assign(pl.offset_channels.size(), 0.0);
     if (used == 0) {
       throw InputError(log.source + ": none of the channels used in the fit is in this log");
     }
@@ -923,6 +936,7 @@ struct FitProblem {
   std::vector<PreparedLog> logs;
   ThetaLayout layout;
   std::array<double, kNumParameters> theta{};  // the first layout.size entries are the block
+  std::vector<double> blocks;  // the logs' offsets and states (PreparedLog's spans); never resized
   long measurements = 0;
   std::unique_ptr<ceres::Problem> problem;
   std::shared_ptr<ceres::ParameterBlockOrdering> ordering;
@@ -998,7 +1012,7 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
     fp.measurements += static_cast<long>(pl.log->size()) * nch;
   }
   long num_offsets = 0;
-  for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<long>(pl.offsets.size());
+  for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<long>(pl.offset_channels.size());
   res->dof = fp.measurements - nf - num_offsets - kNx * static_cast<long>(fp.logs.size());
   if (res->dof <= 0) {
     throw InputError("identify: " + std::to_string(fp.measurements) + " measurements for " +
@@ -1008,10 +1022,25 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
                      " offsets: too little data (give longer logs or fix parameters)");
   }
 
+  // Every log's offsets (starting at 0) and segment states in one buffer, in
+  // log order. Ceres orders the parameter blocks of an elimination group by
+  // their address, and the Schur complement's sums follow that order: with a
+  // buffer per log, the heap's layout -- which changes from run to run -- made
+  // the same fit differ in the last digits (measured: the walkthrough's
+  // estimates 1e-10 apart on 1 thread; the tune from them 35 % vs 43 %).
+  size_t total = 0;
+  for (const PreparedLog& pl : fp.logs) total += pl.offset_channels.size() + kNx * pl.NumSegments();
+  fp.blocks.assign(total, 0.0);
+  double* next = fp.blocks.data();
+  for (PreparedLog& pl : fp.logs) {
+    pl.offsets = {next, pl.offset_channels.size()};
+    next += pl.offsets.size();
+    pl.states = {next, kNx * pl.NumSegments()};
+    next += pl.states.size();
+  }
   // The starting segment states.
   for (PreparedLog& pl : fp.logs) {
     const std::vector<StateVector> guess = GuessStates(*pl.log, start);
-    pl.states.resize(kNx * pl.NumSegments());
     for (size_t j = 0; j < pl.NumSegments(); ++j) {
       for (int i = 0; i < kNx; ++i) pl.State(j)[i] = guess[pl.bounds[j]](i);
     }
@@ -1071,7 +1100,7 @@ void BuildProblem(const ParameterSpec& spec, const FitOptions& stage, const FitR
   }
   // The speed scales (speed_scale.h) after the offsets.
   if (!fp->speed.empty()) {
-    problem.AddParameterBlock(fp->speed.theta.data(), static_cast<int>(fp->speed.theta.size()));
+    problem.AddParameterBlock(fp->speed.theta.data(), static_cast<int>(fp->speed.channels.size()));
     fp->ordering->AddElementToGroup(fp->speed.theta.data(), 1);
     fp->blocks_in_order.push_back(fp->speed.theta.data());
   }
@@ -1125,6 +1154,9 @@ ceres::Solver::Options SolverOptions(const FitOptions& o) {
       // at Ceres' default forcing (eta = 0.1) stall far from the optimum.
       so.eta = 1e-6;
       so.max_linear_solver_iterations = 2000;
+      break;
+    case LinearSolver::kSparseNormalCholesky:
+      so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
       break;
   }
   so.sparse_linear_algebra_library_type = SparseLibrary();
@@ -1695,7 +1727,7 @@ FitResult FitParametersFrom(const std::vector<FitLog>& logs, const Parameters& s
   res.residual_variance = 2 * cost / static_cast<double>(res.dof);
   ResidualStatistics(fp, residuals, o, &res);
   SampleResiduals(fp, o, &res);
-  int num_offsets = static_cast<int>(fp.speed.theta.size());  // offsets, then speed scales
+  int num_offsets = static_cast<int>(fp.speed.channels.size());  // offsets, then speed scales
   for (const PreparedLog& pl : fp.logs) num_offsets += static_cast<int>(pl.offsets.size());
   const Identifiability id = AnalyseIdentifiability(&jac, o, num_offsets, &res);
   StoreOffsetErrors(fp, id, &res);

@@ -343,7 +343,7 @@ void SpeedScaleBlock::Init(const SpeedScaleInput& in, long measurements, long* d
   if (!in.active()) return;
   channels = in.channels;
   start = in.start;
-  theta.assign(channels.size(), 0.0);
+  theta.fill(0.0);
   *dof -= static_cast<long>(channels.size());
   if (*dof <= 0) {
     throw InputError("identify: " + std::to_string(measurements) +

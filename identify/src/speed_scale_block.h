@@ -20,7 +20,9 @@ namespace trms {
 struct SpeedScaleBlock {
   std::vector<int> channels;
   std::array<double, kNx> start{};
-  std::vector<double> theta;
+  // Inline (not on the heap) like FitProblem::theta: Ceres orders blocks by
+  // address, and a fixed place keeps that order the same from run to run.
+  std::array<double, kNx> theta{};  // the first channels.size() entries are the block
 
   bool empty() const { return channels.empty(); }
   // q of channel c (1 when its scale is not fitted).

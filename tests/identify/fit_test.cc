@@ -521,6 +521,44 @@ TEST(Fit, AWarmStartFromAConvergedFitStartsAtItsOptimum) {
   EXPECT_EQ(unmatched.solver.initial_cost, cold.solver.initial_cost);
 }
 
+// The same fit twice gives the same numbers to the last bit: on 1 thread, and
+// on 2 with sparse_normal_cholesky (Ceres' threaded Schur elimination sums in
+// the order its threads finish). Between the two, other allocations move the
+// heap: Ceres orders the blocks of an elimination group by address, so a fit
+// whose logs' blocks lay in separate buffers differed in the last digits.
+TEST(Fit, TheSameFitTwiceGivesTheSameNumbers) {
+  const Parameters truth = Truth();
+  Log a = MakeLog(truth, ExcitationType::kMultisine, 1, 6.0, 0.001);
+  Log b = MakeLog(truth, ExcitationType::kPrbs, 2, 6.0, 0.001);
+  for (Log* l : {&a, &b}) {
+    for (StateVector& x : l->x) x(kAlphaV) += 0.05;
+  }
+  const std::vector<FitLog> logs = {{"a", &a}, {"b", &b}};
+  const Parameters start = NominalParameters();
+  for (const auto& [solver, threads] :
+       {std::pair{LinearSolver::kSparseSchur, 1}, std::pair{LinearSolver::kSparseNormalCholesky, 2}}) {
+    FitOptions o;
+    o.num_threads = threads;
+    o.linear_solver = solver;
+    o.fit_offsets = ParseOffsetChannels("alpha_v");
+    const FitResult first = FitParameters(logs, start, ParameterSpec::Default(), o);
+    std::vector<std::vector<double>> churn;
+    for (size_t k = 1; k <= 64; ++k) churn.emplace_back(k * 97, 1.0);
+    const FitResult again = FitParameters(logs, start, ParameterSpec::Default(), o);
+    ASSERT_TRUE(first.ok() && again.ok()) << first.message << again.message;
+    const std::string what = LinearSolverName(solver) + std::string(", threads ") +
+                             std::to_string(threads);
+    EXPECT_EQ(first.solver.iterations, again.solver.iterations) << what;
+    EXPECT_EQ(first.solver.final_cost, again.solver.final_cost) << what;
+    for (int i : first.free) {
+      EXPECT_EQ(first.estimate[i], again.estimate[i]) << what << " " << ParameterTable()[i].name;
+    }
+    for (size_t l = 0; l < logs.size(); ++l) {
+      EXPECT_EQ(first.logs[l].offset[kAlphaV], again.logs[l].offset[kAlphaV]) << what;
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Covariance against the spread of estimates over noise realisations.
 

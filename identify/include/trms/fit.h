@@ -139,7 +139,7 @@ void ApplyBound(const std::string& text, ParameterSpec* spec);
 void CheckStartInBounds(const Parameters& start, const ParameterSpec& spec,
                         const std::string& source);
 
-enum class LinearSolver { kSparseSchur, kDenseSchur, kIterativeSchur };
+enum class LinearSolver { kSparseSchur, kDenseSchur, kIterativeSchur, kSparseNormalCholesky };
 const char* LinearSolverName(LinearSolver s);  // "sparse_schur", ...
 LinearSolver ParseLinearSolver(const std::string& name);  // throws InputError
 
@@ -175,6 +175,9 @@ struct FitOptions {
   int stagnation_iterations = 3;
   LossType loss = LossType::kNone;
   double loss_scale = 2.0;       // robust loss scale, in units of sigma
+  // kSparseSchur's threaded elimination sums in the order its threads finish:
+  // bit-reproducible on 1 thread only; kSparseNormalCholesky on any thread
+  // count (README "Known limits").
   LinearSolver linear_solver = LinearSolver::kSparseSchur;
   // Noise level per state channel [rad, rad/s]; > 0: given (every log);
   // 0: estimated from each log's data.
