@@ -320,10 +320,10 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--loss-scale", args->loss_scale, "Robust loss scale, in noise standard deviations")
       ->capture_default_str();
   sub->add_option("--linear-solver", args->linear_solver,
-                  "sparse_schur|dense_schur|iterative_schur|sparse_normal_cholesky "
-                  "(sparse_schur's threaded elimination differs in the last digits from run to "
-                  "run with --threads > 1; sparse_normal_cholesky repeats to the bit on any "
-                  "thread count, at ~10-15 % more time)")
+                  "sparse_normal_cholesky|sparse_schur|dense_schur|iterative_schur "
+                  "(sparse_normal_cholesky repeats to the bit for a given --threads; "
+                  "sparse_schur is ~5 % faster, but its threaded elimination differs in the "
+                  "last digits from run to run with --threads > 1)")
       ->capture_default_str();
   sub->add_option("--noise", args->noise,
                   "Noise level: SIGMA (x (1,1,10,10,100,100) on angles, rates, rotor speeds, as "

@@ -23,7 +23,7 @@ namespace trms::app {
 
 // The flags of `trms identify` (defaults as on the command line).
 struct IdentifyArgs {
-  std::string params, free, fix, first_stage_fix, loss = "none", linear_solver = "sparse_schur", channels;
+  std::string params, free, fix, first_stage_fix, loss = "none", linear_solver = "sparse_normal_cholesky", channels;
   std::string out, report, plots;
   std::string map;  // MAT files' column mapping (trms/mat_log.h)
   std::vector<std::string> logs, validate, bounds, noise, quantization;

@@ -13,7 +13,9 @@
 // BM_IdentifyAuto2x60s_stiff: the same without the continuation that
 // --init auto runs by default (IdentifyOptions::loose_continuity_auto).
 // BM_Identify2x60s_1thread is the same fit on one thread: the baseline of the
-// threading gain, measured in the same run.
+// threading gain, measured in the same run. BM_Identify2x60s_sparse_schur:
+// the same fit with sparse_schur (the default until session 18; faster, but
+// on 2 threads it does not repeat to the bit): the price of the default.
 #include <algorithm>
 #include <string>
 
@@ -28,7 +30,8 @@ using namespace trms;
 std::string Source(const std::string& rel) { return std::string(TRMS_SOURCE_DIR) + "/" + rel; }
 
 void RunIdentify(benchmark::State& state, int threads, InitKind init = InitKind::kParams,
-                 bool loose_continuity_auto = true) {
+                 bool loose_continuity_auto = true,
+                 LinearSolver solver = FitOptions().linear_solver) {
   const std::vector<IdentifyLog> train = {
       {"train_multisine.csv", ReadLog(Source("data/logs/train_multisine.csv"))},
       {"train_prbs.csv", ReadLog(Source("data/logs/train_prbs.csv"))}};
@@ -36,6 +39,7 @@ void RunIdentify(benchmark::State& state, int threads, InitKind init = InitKind:
   o.fit.num_threads = threads;
   o.init = init;
   o.loose_continuity_auto = loose_continuity_auto;
+  o.fit.linear_solver = solver;
   IdentifyResult r;
   for (auto _ : state) {
     r = Identify(train, {}, NominalParameters(), ParameterSpec::Default(), o);
@@ -77,6 +81,15 @@ void BM_IdentifyAuto2x60s_stiff(benchmark::State& state) {
   RunIdentify(state, 2, InitKind::kAuto, false);
 }
 BENCHMARK(BM_IdentifyAuto2x60s_stiff)
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
+void BM_Identify2x60s_sparse_schur(benchmark::State& state) {
+  RunIdentify(state, 2, InitKind::kParams, true, LinearSolver::kSparseSchur);
+}
+BENCHMARK(BM_Identify2x60s_sparse_schur)
     ->Iterations(1)
     ->Repetitions(3)
     ->Unit(benchmark::kSecond)

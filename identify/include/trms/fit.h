@@ -47,11 +47,13 @@
 //    sampled at 100 Hz contributes only dt^2 y''. The estimate is the MAD
 //    (1.4826 median |d - median d|) of the second differences over sqrt(6),
 //    robust to the few samples where y'' jumps (input steps).
-//  * Linear algebra: Levenberg-Marquardt with a Schur-complement solver
-//    (SPARSE_SCHUR by default). A segment's residual block touches s_j, theta
-//    and s_{j+1}, so the e-blocks (eliminated first) are the even segments'
-//    states, an independent set; the odd segments' states and theta form the
-//    reduced system, which is block tridiagonal plus the dense theta border.
+//  * Linear algebra: Levenberg-Marquardt with a sparse Cholesky of the normal
+//    equations (SPARSE_NORMAL_CHOLESKY by default; SPARSE_SCHUR, DENSE_SCHUR,
+//    ITERATIVE_SCHUR on request). A segment's residual block touches s_j,
+//    theta and s_{j+1}, so the elimination ordering puts the even segments'
+//    states first (an independent set: the Schur solvers' e-blocks); the odd
+//    segments' states and theta follow, block tridiagonal plus the dense theta
+//    border.
 //
 // Uncertainty (at the optimum):
 //  * s^2 = 2 cost / dof, dof = m_meas - n_free - 6 n_logs (the continuity
@@ -175,10 +177,11 @@ struct FitOptions {
   int stagnation_iterations = 3;
   LossType loss = LossType::kNone;
   double loss_scale = 2.0;       // robust loss scale, in units of sigma
-  // kSparseSchur's threaded elimination sums in the order its threads finish:
-  // bit-reproducible on 1 thread only; kSparseNormalCholesky on any thread
-  // count (README "Known limits").
-  LinearSolver linear_solver = LinearSolver::kSparseSchur;
+  // kSparseNormalCholesky repeats to the bit for a given thread count;
+  // kSparseSchur's threaded elimination sums in the order its threads finish,
+  // bit-reproducible on 1 thread only (README "Known limits"; measured 5 %
+  // faster on BM_Identify2x60s).
+  LinearSolver linear_solver = LinearSolver::kSparseNormalCholesky;
   // Noise level per state channel [rad, rad/s]; > 0: given (every log);
   // 0: estimated from each log's data.
   std::array<double, kNx> noise_sigma{};
