@@ -322,7 +322,7 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
   sub->add_option("--linear-solver", args->linear_solver,
                   "sparse_normal_cholesky|sparse_schur|dense_schur|iterative_schur "
                   "(sparse_normal_cholesky repeats to the bit for a given --threads; "
-                  "sparse_schur is ~5 % faster, but its threaded elimination differs in the "
+                  "sparse_schur is ~7 % faster, but its threaded elimination differs in the "
                   "last digits from run to run with --threads > 1)")
       ->capture_default_str();
   sub->add_option("--noise", args->noise,

@@ -1024,10 +1024,10 @@ FitProblem SetUpFit(const std::vector<FitLog>& logs, const Parameters& start,
 
   // Every log's offsets (starting at 0) and segment states in one buffer, in
   // log order. Ceres orders the parameter blocks of an elimination group by
-  // their address, and the Schur complement's sums follow that order: with a
+  // their address, and the linear solver's sums follow that order: with a
   // buffer per log, the heap's layout -- which changes from run to run -- made
   // the same fit differ in the last digits (measured: the walkthrough's
-  // estimates 1e-10 apart on 1 thread; the tune from them 35 % vs 43 %).
+  // estimates ~1e-10 apart between runs on 1 thread).
   size_t total = 0;
   for (const PreparedLog& pl : fp.logs) total += pl.offset_channels.size() + kNx * pl.NumSegments();
   fp.blocks.assign(total, 0.0);

@@ -201,9 +201,9 @@ std::string ResidualSummary(const IdentifyResult& r) {
   }
   return "the model misses " + ChannelList(r.missed_channels) +
          ": their residuals are correlated (with themselves or the inputs) beyond the 99 % "
-         "simultaneous band; not the noise limits the fit there but the model structure, or a "
-         "local minimum of the fit (a fit from another start that ends at a lower cost tells "
-         "them apart)";
+         "simultaneous band; the model structure or a local minimum of the fit, not the noise, "
+         "limits the fit there (a fit from another start that ends at a lower cost tells them "
+         "apart)";
 }
 
 std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& options,

@@ -179,7 +179,7 @@ struct FitOptions {
   double loss_scale = 2.0;       // robust loss scale, in units of sigma
   // kSparseNormalCholesky repeats to the bit for a given thread count;
   // kSparseSchur's threaded elimination sums in the order its threads finish,
-  // bit-reproducible on 1 thread only (README "Known limits"; measured 5 %
+  // bit-reproducible on 1 thread only (README "Known limits"; measured 7 %
   // faster on BM_Identify2x60s).
   LinearSolver linear_solver = LinearSolver::kSparseNormalCholesky;
   // Noise level per state channel [rad, rad/s]; > 0: given (every log);

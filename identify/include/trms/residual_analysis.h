@@ -20,8 +20,8 @@
 // a closed-loop experiment the controller feeds the noise back into the
 // input, so that correlation is there even for the true model -- at tau = 0
 // too, when the controller acts on the sample it logs beside its output
-// (measured: |r_eu(0)| 0.23 on a closed-loop log of the true model, the band
-// 0.06). The model has no feedthrough (log row k's input acts from t_k on, so
+// (measured: |r_eu(0)| 0.23 at the optimum of a fit to closed-loop logs of
+// trms's own model, the band 0.06). The model has no feedthrough (log row k's input acts from t_k on, so
 // y_k does not depend on it), so lag 0 holds nothing lags 1 .. M miss. A channel that fails
 // is one whose dynamics the model misses: the residual still holds structure
 // (autocorrelation) or input dependence (cross-correlation) beyond the noise.
