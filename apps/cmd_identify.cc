@@ -301,7 +301,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "measurements), then tightened by sqrt(10) a stage to 0.01: widens the basin "
                   "of a far start or of logs that miss states (angles-only); 0: off; auto: " +
                       FormatDouble(kAutoLooseContinuity) +
-                      " under --init auto, off under --init params (docs/identify.md)")
+                      " under --init auto; off under --init params, but a fit on logs without a rotor "
+                      "speed that fails, leaves s^2 > 1.2 or residuals the tests flag is repeated "
+                      "with it (docs/identify.md)")
       ->capture_default_str();
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "

@@ -20,7 +20,28 @@ constexpr double kNoiseLimitWarningPercent = 95.0;
 // second is also tried when the residual tests flag a channel).
 constexpr double kAutoSmoothing[2] = {0.04, 0.1};
 constexpr double kAutoSmoothingRetryS2 = 1.2;
+
+// Whether a fit is worth another try: it failed, left s^2 above
+// kAutoSmoothingRetryS2 or left residuals the tests flag.
+bool WorthRetrying(const IdentifyResult& r) {
+  return !r.fit.ok() || r.fit.residual_variance > kAutoSmoothingRetryS2 || !r.missed_channels.empty();
+}
+// The second of two fits is kept when it converged and the first did not, or
+// it ended lower.
+bool KeepSecond(const IdentifyResult& first, const IdentifyResult& second) {
+  return second.fit.ok() &&
+         (!first.fit.ok() || second.fit.solver.final_cost < first.fit.solver.final_cost);
+}
 }  // namespace
+
+bool AnyRotorSpeedLogged(const std::vector<FitLog>& logs, const FitOptions& options) {
+  for (const FitLog& l : logs) {
+    for (int c : {kOmegaM, kOmegaT}) {
+      if (l.log != nullptr && l.log->measured[c] && options.use_channel[c]) return true;
+    }
+  }
+  return false;
+}
 
 bool IdentifyOptions::IsValid(std::string* why) const {
   if (!fit.IsValid(why)) return false;
@@ -242,6 +263,7 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   // at this start.
   Parameters anchor = start;
   FitOptions fit_options = EffectiveFitOptions(options);
+  out.loose_continuity_ratio = fit_options.loose_continuity_ratio;
   if (options.init == InitKind::kAuto) {
     InitialEstimateOptions io = options.init_options;
     io.num_threads = options.fit.num_threads;
@@ -445,14 +467,54 @@ IdentifyResult IdentifyOnce(const std::vector<IdentifyLog>& train,
   return out;
 }
 
+// `init` params: the fit as asked; on logs without a rotor speed, a fit worth
+// retrying is repeated with the continuation (IdentifyOptions::
+// loose_continuity_auto). Measured (docs/identify.md "Angles-only logs from a
+// parameter file"): on angles-only closed-loop logs the stiff fit from the
+// truth stopped at a local minimum 3.2-3.5 x the noise level and from x / 2 at
+// the iteration limit, where the continuation reached the noise level and
+// the optimum; on the shipped open-loop angles-only logs the stiff fit
+// converges (58 iterations) and the continuation's last stage creeps along
+// the main rotor's undetermined speed scale to the iteration limit, hence a
+// retry rather than a default.
+IdentifyResult IdentifyFromFile(const std::vector<IdentifyLog>& train,
+                                const std::vector<IdentifyLog>& validate, const Parameters& start,
+                                const ParameterSpec& spec, const IdentifyOptions& options) {
+  IdentifyResult first = IdentifyOnce(train, validate, start, spec, options);
+  std::vector<FitLog> fit_logs;
+  for (const IdentifyLog& l : train) fit_logs.push_back({l.name, &l.log});
+  if (!options.loose_continuity_auto || options.fit.loose_continuity_ratio != 0 ||
+      !(kAutoLooseContinuity > options.fit.continuity_sigma_ratio) ||
+      AnyRotorSpeedLogged(fit_logs, options.fit) || !WorthRetrying(first)) {
+    return first;
+  }
+  IdentifyOptions o = options;
+  o.fit.loose_continuity_ratio = kAutoLooseContinuity;
+  IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
+  // When neither converged, the one that got further: its message (raise the
+  // iteration limit, say) is the one that helps.
+  const bool neither = !first.fit.ok() && !second.fit.ok();
+  const bool keep = neither ? second.fit.solver.final_cost < first.fit.solver.final_cost
+                            : KeepSecond(first, second);
+  IdentifyResult& kept = keep ? second : first;
+  kept.continuation_retry.tried = true;
+  kept.continuation_retry.kept = keep;
+  kept.continuation_retry.stiff_status = first.fit.status;
+  kept.continuation_retry.stiff_cost = first.fit.solver.final_cost;
+  kept.continuation_retry.stiff_residual_variance = first.fit.residual_variance;
+  kept.continuation_retry.stiff_iterations = first.fit.solver.iterations;
+  kept.continuation_retry.retry_status = second.fit.status;
+  kept.continuation_retry.retry_cost = second.fit.solver.final_cost;
+  return std::move(kept);
+}
+
 }  // namespace
 
 IdentifyResult Identify(const std::vector<IdentifyLog>& train,
                         const std::vector<IdentifyLog>& validate, const Parameters& start,
                         const ParameterSpec& spec, const IdentifyOptions& options) {
-  if (options.init != InitKind::kAuto || !options.init_smoothing_auto) {
-    return IdentifyOnce(train, validate, start, spec, options);
-  }
+  if (options.init != InitKind::kAuto) return IdentifyFromFile(train, validate, start, spec, options);
+  if (!options.init_smoothing_auto) return IdentifyOnce(train, validate, start, spec, options);
   // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
   // wider one when that fit failed, left s^2 above kAutoSmoothingRetryS2 or
   // left residuals the tests flag; the converged fit of lower cost is kept
@@ -465,15 +527,10 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   o.init_options.smoothing_sigma = kAutoSmoothing[0];
   IdentifyResult first = IdentifyOnce(train, validate, start, spec, o);
   first.init_smoothing_tried = {kAutoSmoothing[0]};
-  if (first.fit.ok() && first.fit.residual_variance <= kAutoSmoothingRetryS2 &&
-      first.missed_channels.empty()) {
-    return first;
-  }
+  if (!WorthRetrying(first)) return first;
   o.init_options.smoothing_sigma = kAutoSmoothing[1];
   IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
-  const bool take_second =
-      second.fit.ok() && (!first.fit.ok() || second.fit.solver.final_cost < first.fit.solver.final_cost);
-  IdentifyResult& kept = take_second ? second : first;
+  IdentifyResult& kept = KeepSecond(first, second) ? second : first;
   kept.init_smoothing_tried = {kAutoSmoothing[0], kAutoSmoothing[1]};
   return std::move(kept);
 }

@@ -239,7 +239,7 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                   {"noise", noise},
                   {"quantization", quant},
                   {"continuity_sigma_ratio", fo.continuity_sigma_ratio},
-                  {"loose_continuity_ratio", fo.loose_continuity_ratio},
+                  {"loose_continuity_ratio", r.loose_continuity_ratio},
                   {"first_stage_hold", first_stage_hold},
                   {"identifiability_threshold", fo.identifiability_threshold},
                   {"auto_fix", options.auto_fix},
@@ -486,6 +486,18 @@ std::string IdentifyReportJson(const IdentifyResult& r, const IdentifyOptions& o
                                {"seconds", Num(af.seconds)},
                                {"torque_scale", Num(af.scale)},
                                {"message", af.message}};
+  const ContinuationRetry& cr = r.continuation_retry;
+  j["solver"]["continuation_retry"] = {
+      {"tried", cr.tried},
+      {"kept", cr.kept},
+      {"stiff_status", cr.tried ? json(FitStatusName(cr.stiff_status)) : json(nullptr)},
+      {"stiff_final_cost", cr.tried ? Num(cr.stiff_cost) : json(nullptr)},
+      {"stiff_residual_variance",
+       cr.tried && cr.stiff_status == FitStatus::kConverged ? Num(cr.stiff_residual_variance)
+                                                            : json(nullptr)},
+      {"stiff_iterations", cr.stiff_iterations},
+      {"retry_status", cr.tried ? json(FitStatusName(cr.retry_status)) : json(nullptr)},
+      {"retry_final_cost", cr.tried ? Num(cr.retry_cost) : json(nullptr)}};
   j["warnings"] = r.warnings;
   return j.dump(2) + "\n";
 }
@@ -583,18 +595,29 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
   }
   if (HasOffsets(fit)) out << ", " << OffsetsSummary(fit);
   const FitOptions fo = EffectiveFitOptions(options);
-  if (fo.loose_continuity_ratio > 0 || !fo.first_stage_hold.empty()) {
+  if (r.loose_continuity_ratio > 0 || !fo.first_stage_hold.empty()) {
     out << "; continuation:";
     if (!fo.first_stage_hold.empty()) {
       std::string names;
       for (int i : fo.first_stage_hold) names += std::string(names.empty() ? "" : ",") + ParameterTable()[i].name;
       out << " " << names << " held first";
     }
-    if (fo.loose_continuity_ratio > 0) {
+    if (r.loose_continuity_ratio > 0) {
       out << (fo.first_stage_hold.empty() ? "" : ",") << " continuity loose ("
-          << Fmt("%.3g", fo.loose_continuity_ratio) << " sigma) then "
+          << Fmt("%.3g", r.loose_continuity_ratio) << " sigma) then "
           << Fmt("%.3g", fo.continuity_sigma_ratio) << " sigma";
     }
+  }
+  const ContinuationRetry& cr = r.continuation_retry;
+  if (cr.tried) {
+    out << "; no rotor speed in the logs and the stiff fit " << FitStatusName(cr.stiff_status)
+        << " at cost " << Fmt("%.6g", cr.stiff_cost);
+    if (cr.stiff_status == FitStatus::kConverged) {
+      out << " (s^2 " << Fmt("%.3g", cr.stiff_residual_variance) << ")";
+    }
+    out << ": repeated with --loose-continuity " << Fmt("%.3g", kAutoLooseContinuity) << ", "
+        << (cr.kept ? "kept" : "not kept") << " (" << FitStatusName(cr.retry_status) << " at cost "
+        << Fmt("%.6g", cr.retry_cost) << ")";
   }
   out << "\n";
   if (!r.ok) out << "FAILED: " << r.message << "\n";

@@ -179,6 +179,11 @@ TEST_F(IdentifyCli, ScaledNoiseLevelOnAnAnglesOnlyLog) {
   EXPECT_DOUBLE_EQ(noise.at("alpha_v").at("value").get<double>(), 0.001);
   EXPECT_FALSE(noise.at("alpha_v").at("estimated").get<bool>());
   EXPECT_FALSE(noise.contains("omega_m"));
+  // A fit at the noise level with white residuals is not repeated with the
+  // continuation (IdentifyOptions::loose_continuity_auto).
+  EXPECT_FALSE(j.at("solver").at("continuation_retry").at("tried").get<bool>());
+  EXPECT_TRUE(j.at("solver").at("continuation_retry").at("stiff_status").is_null());
+  EXPECT_DOUBLE_EQ(j.at("options").at("loose_continuity_ratio").get<double>(), 0.0);
   // Encoder steps: the weight combines the noise and the quantisation q / sqrt(12).
   const auto rq = RunTrms("identify --params " + kTruth + " --out " + fit_ + " --report " + report_ +
                               " --log " + angles + " --noise 0.001 --quantization alpha_v=0.00307"

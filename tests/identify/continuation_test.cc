@@ -12,6 +12,7 @@
 #include "closed_loop_log.h"
 #include "test_util.h"
 #include "trms/fit.h"
+#include "trms/identify.h"
 
 namespace trms {
 namespace continuation_test {
@@ -27,13 +28,15 @@ Parameters Perturbed(const Parameters& truth, const ParameterSpec& spec, double 
 
 // On the walkthrough's angles-only logs (README "Fitting your rig's logs", a
 // 0.5 V / 2.5 V dither) the continuation reaches the truth's optimum from
-// x / ÷ 2 and x / ÷ 5 (docs/identify.md). These logs are excited far less
-// (the closed-loop helper's dither, 0.33 V / 1.7 V, no quantisation): there
-// neither fit reaches the optimum from x / ÷ 1.2 on (measured, cost from the
-// truth 25380: default 6.3e6 / 1.0e7 / 310301 / 692329 from f = 1.2, 1.5, 2,
-// 3; the continuation 199039 / 104228 / 117587 / failed), and what is
-// asserted is the comparison at f = 2: the continuation ends at less than
-// half the default fit's cost.
+// x / ÷ 2 (docs/identify.md). These logs are excited far less (the
+// closed-loop helper's dither, 0.33 V / 1.7 V, no quantisation): there no fit
+// of the `first_stage_hold` recipe reaches the optimum from x / ÷ 1.2 on
+// (measured; the optimum is at the noise level, cost 7998, which the fit from
+// the truth reaches with the continuation at 0.1, the next test; the stiff
+// fit from the truth stops at 25380: default 6.3e6 / 1.0e7 / 310301 /
+// 692329 from f = 1.2, 1.5, 2, 3; the recipe 199039 / 104228 / 117587 /
+// failed), and what is asserted is the comparison at f = 2: the recipe ends
+// at less than half the stiff fit's cost.
 TEST(Continuation, AnglesOnlyLogsEndBelowTheDefaultFitFromTheSameStart) {
 #if defined(TRMS_SANITIZED_TESTS)
   GTEST_SKIP() << "three 40 s angles-only fits of up to 500 iterations a stage: Release only";
@@ -64,7 +67,61 @@ TEST(Continuation, AnglesOnlyLogsEndBelowTheDefaultFitFromTheSameStart) {
   ASSERT_TRUE(std::isfinite(plain.solver.final_cost) && std::isfinite(cont.solver.final_cost));
   EXPECT_EQ(cont.status, FitStatus::kConverged);
   EXPECT_LT(cont.solver.final_cost, 0.5 * plain.solver.final_cost);
-  EXPECT_GE(cont.solver.final_cost, at_truth.solver.final_cost * 0.999);
+}
+
+// Angles-only logs from a parameter file (docs/identify.md "Angles-only logs
+// from a parameter file"): with no rotor speed in any log, Identify repeats
+// a fit worth retrying with the continuation at kAutoLooseContinuity. On
+// these logs the stiff fit from the truth stops at a local minimum
+// (measured: cost 25380, s^2 3.2, the residual tests flagging both angles of
+// both logs); the continuation reaches the noise level (cost 7998, s^2
+// 1.00, residuals white), every constant it reports determined within 3
+// sigma of the truth.
+TEST(Continuation, AnglesOnlyLogsFromAParameterFileAreRetriedWithIt) {
+#if defined(TRMS_SANITIZED_TESTS)
+  GTEST_SKIP() << "three 40 s angles-only fits: Release only";
+#endif
+  const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
+  const ParameterSpec spec = ParameterSpec::Default(truth.structure);
+  const std::string angles = "alpha_v,alpha_h";
+  const std::vector<IdentifyLog> logs = {
+      {"a", testing::ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 40.0, 0.001, angles)},
+      {"b", testing::ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 40.0, 0.001, angles)}};
+  IdentifyOptions o;
+  o.fit.noise_sigma = {1e-3, 1e-3, 0, 0, 0, 0};
+  o.fit.num_threads = 2;
+  o.fit.max_iterations = 500;
+  o.validate_training = false;
+  const IdentifyResult r = Identify(logs, {}, truth, spec, o);
+  const ContinuationRetry& retry = r.continuation_retry;
+  std::printf("[ continuation ] angles-only from the truth: stiff %s, cost %.1f, s^2 %.3f (%d "
+              "iterations); kept %s, cost %.1f, s^2 %.3f (%d iterations)\n",
+              FitStatusName(retry.stiff_status), retry.stiff_cost, retry.stiff_residual_variance,
+              retry.stiff_iterations, FitStatusName(r.fit.status), r.fit.solver.final_cost,
+              r.fit.residual_variance, r.fit.solver.iterations);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_TRUE(retry.tried);
+  EXPECT_TRUE(retry.kept);
+  EXPECT_EQ(retry.retry_status, FitStatus::kConverged);
+  EXPECT_EQ(retry.retry_cost, r.fit.solver.final_cost);
+  EXPECT_EQ(r.loose_continuity_ratio, kAutoLooseContinuity);
+  EXPECT_GT(retry.stiff_residual_variance, 2.0);  // the stiff fit's local minimum
+  EXPECT_LT(r.fit.residual_variance, 1.05);
+  EXPECT_TRUE(r.missed_channels.empty());
+  for (size_t q = 0; q < r.fit.free.size(); ++q) {
+    const int i = r.fit.free[q];
+    if (!r.fit.IsIdentifiable(i) || !std::isfinite(r.fit.std_error[q])) continue;
+    EXPECT_LE(std::abs(r.fit.estimate[i] - truth[i]), 3 * r.fit.std_error[q])
+        << ParameterTable()[i].name << " " << r.fit.estimate[i] << " against " << truth[i];
+  }
+  // Off: the stiff fit is the result.
+  IdentifyOptions stiff_options = o;
+  stiff_options.loose_continuity_auto = false;
+  const IdentifyResult stiff = Identify(logs, {}, truth, spec, stiff_options);
+  EXPECT_FALSE(stiff.continuation_retry.tried);
+  EXPECT_EQ(stiff.loose_continuity_ratio, 0.0);
+  EXPECT_EQ(stiff.fit.solver.final_cost, retry.stiff_cost);
+  EXPECT_FALSE(stiff.missed_channels.empty());
 }
 
 TEST(Continuation, InvalidOptionsAreRejected) {

@@ -74,7 +74,11 @@ struct IdentifyOptions {
   // `init` auto: the fits run the continuation (FitOptions::
   // loose_continuity_ratio) at kAutoLooseContinuity when fit.
   // loose_continuity_ratio is 0; false: fit.loose_continuity_ratio as given
-  // (0: none). EffectiveFitOptions applies it.
+  // (0: none). EffectiveFitOptions applies it. `init` params with no rotor
+  // speed in any training log: a fit that fails, leaves s^2 above 1.2 or
+  // residuals the tests flag is repeated with the continuation at
+  // kAutoLooseContinuity, and the converged fit of lower cost is kept
+  // (IdentifyResult::continuation_retry).
   bool loose_continuity_auto = true;
   bool auto_fix = false;
   int max_auto_fix_rounds = 3;
@@ -95,6 +99,10 @@ struct IdentifyOptions {
 // alone stopped at a local minimum on two 6 s logs (s^2 1.004 against the
 // truth's 0.884); a ratio of 1 stops short of it on 2 x 20 s logs.
 inline constexpr double kAutoLooseContinuity = 0.1;
+
+// Whether some log measures a rotor speed (omega_m or omega_t among the
+// fitted channels, FitOptions::use_channel).
+bool AnyRotorSpeedLogged(const std::vector<FitLog>& logs, const FitOptions& options);
 
 // The fit options the fits of Identify run with: options.fit, the
 // continuation's ratio set by loose_continuity_auto under `init` auto. A
@@ -131,6 +139,20 @@ struct AnchorFit {
   std::string message;      // why it was not used (not ok)
 };
 
+// `init` params on logs without a rotor speed (IdentifyOptions::
+// loose_continuity_auto): the stiff fit, and whether it was repeated with
+// the continuation and which was kept.
+struct ContinuationRetry {
+  bool tried = false;           // the stiff fit failed, left s^2 > 1.2 or flagged residuals
+  bool kept = false;            // the continuation's fit is the result
+  FitStatus stiff_status = FitStatus::kFailed;
+  double stiff_cost = 0;        // its final cost
+  double stiff_residual_variance = 0;
+  int stiff_iterations = 0;
+  FitStatus retry_status = FitStatus::kFailed;  // the continuation's fit (when tried)
+  double retry_cost = 0;
+};
+
 struct IdentifyResult {
   bool ok = false;         // converged and valid (a diverged free run is reported, not a failure)
   std::string message;     // why not ok
@@ -143,6 +165,10 @@ struct IdentifyResult {
   SpeedScaleSearch speed_scale_search;
   AnchorFit anchor_fit;    // --init auto of a voltage model
   std::vector<double> init_smoothing_tried;  // --init auto, smoothing chosen: the widths tried [s]
+  ContinuationRetry continuation_retry;
+  // The continuity ratio of the kept fit's early stages (0: none); the
+  // report's options.loose_continuity_ratio.
+  double loose_continuity_ratio = 0;
   FitResult fit;           // the last round (fit.start: that round's start)
   std::vector<FitRound> rounds;
   std::vector<int> auto_fixed;  // parameters fixed by --auto-fix (at their start value)
