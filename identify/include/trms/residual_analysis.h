@@ -23,8 +23,11 @@
 // (measured: |r_eu(0)| 0.23 at the optimum of a fit to closed-loop logs of
 // trms's own model, the band 0.06). The model has no feedthrough (log row k's input acts from t_k on, so
 // y_k does not depend on it), so lag 0 holds nothing lags 1 .. M miss. A channel that fails
-// is one whose dynamics the model misses: the residual still holds structure
-// (autocorrelation) or input dependence (cross-correlation) beyond the noise.
+// is one the fit misses: the residual still holds structure (autocorrelation)
+// or input dependence (cross-correlation) beyond the noise, left by the model's
+// structure or by a local minimum of the fit (a fit from another start that
+// ends at a lower cost tells them apart; measured: both angles of angles-only
+// closed-loop logs flagged at a local minimum, white at the optimum).
 #pragma once
 
 #include <array>
