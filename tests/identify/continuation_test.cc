@@ -26,6 +26,15 @@ Parameters Perturbed(const Parameters& truth, const ParameterSpec& spec, double 
   return p;
 }
 
+// The rig of these tests and its two 40 s angles-only closed-loop logs
+// (PRBS seed 1, multisine seed 2; noise 1 mrad).
+Parameters AnglesOnlyRig() { return testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036); }
+std::vector<IdentifyLog> AnglesOnlyLogs(const Parameters& truth) {
+  const std::string angles = "alpha_v,alpha_h";
+  return {{"a", testing::ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 40.0, 0.001, angles)},
+          {"b", testing::ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 40.0, 0.001, angles)}};
+}
+
 // On the walkthrough's angles-only logs (README "Fitting your rig's logs", a
 // 0.5 V / 2.5 V dither) the continuation reaches the truth's optimum from
 // x / ÷ 2 (docs/identify.md). These logs are excited far less (the
@@ -41,12 +50,10 @@ TEST(Continuation, AnglesOnlyLogsEndBelowTheDefaultFitFromTheSameStart) {
 #if defined(TRMS_SANITIZED_TESTS)
   GTEST_SKIP() << "three 40 s angles-only fits of up to 500 iterations a stage: Release only";
 #endif
-  const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
+  const Parameters truth = AnglesOnlyRig();
   const ParameterSpec spec = ParameterSpec::Default(truth.structure);
-  const std::string angles = "alpha_v,alpha_h";
-  const Log a = testing::ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 40.0, 0.001, angles);
-  const Log b = testing::ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 40.0, 0.001, angles);
-  const std::vector<FitLog> logs = {{"a", &a}, {"b", &b}};
+  const std::vector<IdentifyLog> runs = AnglesOnlyLogs(truth);
+  const std::vector<FitLog> logs = {{"a", &runs[0].log}, {"b", &runs[1].log}};
   FitOptions o;
   o.noise_sigma = {1e-3, 1e-3, 0, 0, 0, 0};  // the logs' angle noise [rad]
   o.num_threads = 2;
@@ -81,12 +88,9 @@ TEST(Continuation, AnglesOnlyLogsFromAParameterFileAreRetriedWithIt) {
 #if defined(TRMS_SANITIZED_TESTS)
   GTEST_SKIP() << "three 40 s angles-only fits: Release only";
 #endif
-  const Parameters truth = testing::WithActuator(testing::UnstableRig(), 0.018, 0.0036);
+  const Parameters truth = AnglesOnlyRig();
   const ParameterSpec spec = ParameterSpec::Default(truth.structure);
-  const std::string angles = "alpha_v,alpha_h";
-  const std::vector<IdentifyLog> logs = {
-      {"a", testing::ClosedLoopLog(truth, ExcitationType::kPrbs, 1, 40.0, 0.001, angles)},
-      {"b", testing::ClosedLoopLog(truth, ExcitationType::kMultisine, 2, 40.0, 0.001, angles)}};
+  const std::vector<IdentifyLog> logs = AnglesOnlyLogs(truth);
   IdentifyOptions o;
   o.fit.noise_sigma = {1e-3, 1e-3, 0, 0, 0, 0};
   o.fit.num_threads = 2;
