@@ -8,10 +8,12 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "closed_loop_log.h"
 #include "test_util.h"
 #include "trms/fit.h"
+#include "trms/fit_report.h"
 #include "trms/identify.h"
 
 namespace trms {
@@ -118,6 +120,21 @@ TEST(Continuation, AnglesOnlyLogsFromAParameterFileAreRetriedWithIt) {
     EXPECT_LE(std::abs(r.fit.estimate[i] - truth[i]), 3 * r.fit.std_error[q])
         << ParameterTable()[i].name << " " << r.fit.estimate[i] << " against " << truth[i];
   }
+  // The summary line and report.json say so.
+  EXPECT_NE(IdentifyReportText(r, o).find("no rotor speed in the logs and the stiff fit converged "
+                                          "at cost "),
+            std::string::npos);
+  EXPECT_NE(IdentifyReportText(r, o).find("repeated with --loose-continuity 0.1, kept (converged"),
+            std::string::npos);
+  ReportContext context;
+  context.train_paths = {"a.csv", "b.csv"};
+  const nlohmann::json j = nlohmann::json::parse(IdentifyReportJson(r, o, logs, {}, context));
+  const nlohmann::json& jr = j.at("solver").at("continuation_retry");
+  EXPECT_TRUE(jr.at("tried").get<bool>());
+  EXPECT_TRUE(jr.at("kept").get<bool>());
+  EXPECT_EQ(jr.at("stiff_status").get<std::string>(), "converged");
+  EXPECT_DOUBLE_EQ(jr.at("stiff_final_cost").get<double>(), retry.stiff_cost);
+  EXPECT_DOUBLE_EQ(j.at("options").at("loose_continuity_ratio").get<double>(), kAutoLooseContinuity);
   // Off: the stiff fit is the result.
   IdentifyOptions stiff_options = o;
   stiff_options.loose_continuity_auto = false;
