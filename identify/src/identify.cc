@@ -15,16 +15,34 @@ namespace {
 // An angle whose noise-limited fit % (validation.h) is below this gets a
 // warning: its fit % then says more about the experiment than the model.
 constexpr double kNoiseLimitWarningPercent = 95.0;
-// `init` auto's smoothing widths when left to it [s], and the residual
-// variance above which the second is tried (a fit at the noise has ~1; the
-// second is also tried when the residual tests flag a channel).
+// `init` auto's smoothing widths when left to it [s].
 constexpr double kAutoSmoothing[2] = {0.04, 0.1};
-constexpr double kAutoSmoothingRetryS2 = 1.2;
+// The residual variance above which a fit is retried, by either retry (the
+// wider smoothing, the continuation): a fit at the noise has ~1.
+constexpr double kRetryResidualVariance = 1.2;
 
 // Whether a fit is worth another try: it failed, left s^2 above
-// kAutoSmoothingRetryS2 or left residuals the tests flag.
+// kRetryResidualVariance or left residuals the tests flag.
 bool WorthRetrying(const IdentifyResult& r) {
-  return !r.fit.ok() || r.fit.residual_variance > kAutoSmoothingRetryS2 || !r.missed_channels.empty();
+  return !r.fit.ok() || r.fit.residual_variance > kRetryResidualVariance || !r.missed_channels.empty();
+}
+// Whether loose_continuity_auto may set the continuation's ratio: asked for,
+// none given, and the ratio looser than the last stage's (a caller already at
+// or above it has nothing looser to start from).
+bool ContinuationLeftToIdentify(const IdentifyOptions& options) {
+  return options.loose_continuity_auto && options.fit.loose_continuity_ratio == 0 &&
+         kAutoLooseContinuity > options.fit.continuity_sigma_ratio;
+}
+// Whether the log measures a rotor speed among the fitted channels.
+bool LogsRotorSpeed(const Log& log, const FitOptions& options) {
+  for (int c : {kOmegaM, kOmegaT}) {
+    if (log.measured[c] && options.use_channel[c]) return true;
+  }
+  return false;
+}
+bool AnyRotorSpeedLogged(const std::vector<IdentifyLog>& logs, const FitOptions& options) {
+  return std::any_of(logs.begin(), logs.end(),
+                     [&](const IdentifyLog& l) { return LogsRotorSpeed(l.log, options); });
 }
 // The second of two fits is kept when it converged and the first did not, or
 // it ended lower.
@@ -35,12 +53,9 @@ bool KeepSecond(const IdentifyResult& first, const IdentifyResult& second) {
 }  // namespace
 
 bool AnyRotorSpeedLogged(const std::vector<FitLog>& logs, const FitOptions& options) {
-  for (const FitLog& l : logs) {
-    for (int c : {kOmegaM, kOmegaT}) {
-      if (l.log != nullptr && l.log->measured[c] && options.use_channel[c]) return true;
-    }
-  }
-  return false;
+  return std::any_of(logs.begin(), logs.end(), [&](const FitLog& l) {
+    return l.log != nullptr && LogsRotorSpeed(*l.log, options);
+  });
 }
 
 bool IdentifyOptions::IsValid(std::string* why) const {
@@ -61,8 +76,7 @@ bool IdentifyOptions::IsValid(std::string* why) const {
 
 FitOptions EffectiveFitOptions(const IdentifyOptions& options) {
   FitOptions o = options.fit;
-  if (options.init == InitKind::kAuto && options.loose_continuity_auto &&
-      o.loose_continuity_ratio == 0 && kAutoLooseContinuity > o.continuity_sigma_ratio) {
+  if (options.init == InitKind::kAuto && ContinuationLeftToIdentify(options)) {
     o.loose_continuity_ratio = kAutoLooseContinuity;
   }
   return o;
@@ -481,11 +495,8 @@ IdentifyResult IdentifyFromFile(const std::vector<IdentifyLog>& train,
                                 const std::vector<IdentifyLog>& validate, const Parameters& start,
                                 const ParameterSpec& spec, const IdentifyOptions& options) {
   IdentifyResult first = IdentifyOnce(train, validate, start, spec, options);
-  std::vector<FitLog> fit_logs;
-  for (const IdentifyLog& l : train) fit_logs.push_back({l.name, &l.log});
-  if (!options.loose_continuity_auto || options.fit.loose_continuity_ratio != 0 ||
-      !(kAutoLooseContinuity > options.fit.continuity_sigma_ratio) ||
-      AnyRotorSpeedLogged(fit_logs, options.fit) || !WorthRetrying(first)) {
+  if (!ContinuationLeftToIdentify(options) || AnyRotorSpeedLogged(train, options.fit) ||
+      !WorthRetrying(first)) {
     return first;
   }
   IdentifyOptions o = options;
@@ -516,7 +527,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   if (options.init != InitKind::kAuto) return IdentifyFromFile(train, validate, start, spec, options);
   if (!options.init_smoothing_auto) return IdentifyOnce(train, validate, start, spec, options);
   // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
-  // wider one when that fit failed, left s^2 above kAutoSmoothingRetryS2 or
+  // wider one when that fit failed, left s^2 above kRetryResidualVariance or
   // left residuals the tests flag; the converged fit of lower cost is kept
   // (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
   // tacho logs and the wide one does not; the wide one fits 2 x 6 s tacho
