@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 
 #include "trms/errors.h"
@@ -51,6 +52,18 @@ bool KeepSecond(const IdentifyResult& first, const IdentifyResult& second) {
          (!first.fit.ok() || second.fit.solver.final_cost < first.fit.solver.final_cost);
 }
 }  // namespace
+
+bool KeepContinuationRetry(const FitResult& stiff, const FitResult& retry) {
+  // A cost Ceres never evaluated (-1) or a non-finite one ranks last.
+  auto cost = [](const FitResult& f) {
+    const double c = f.solver.final_cost;
+    return std::isfinite(c) && c >= 0 ? c : std::numeric_limits<double>::infinity();
+  };
+  const double a = cost(stiff), b = cost(retry);
+  if (b < 0.5 * a) return true;
+  if (stiff.ok() != retry.ok()) return retry.ok();
+  return b < a;
+}
 
 bool AnyRotorSpeedLogged(const std::vector<FitLog>& logs, const FitOptions& options) {
   return std::any_of(logs.begin(), logs.end(), [&](const FitLog& l) {
@@ -502,11 +515,7 @@ IdentifyResult IdentifyFromFile(const std::vector<IdentifyLog>& train,
   IdentifyOptions o = options;
   o.fit.loose_continuity_ratio = kAutoLooseContinuity;
   IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
-  // When neither converged, the one that got further: its message (raise the
-  // iteration limit, say) is the one that helps.
-  const bool neither = !first.fit.ok() && !second.fit.ok();
-  const bool keep = neither ? second.fit.solver.final_cost < first.fit.solver.final_cost
-                            : KeepSecond(first, second);
+  const bool keep = KeepContinuationRetry(first.fit, second.fit);
   IdentifyResult& kept = keep ? second : first;
   kept.continuation_retry.tried = true;
   kept.continuation_retry.kept = keep;

@@ -100,6 +100,19 @@ struct IdentifyOptions {
 // truth's 0.884); a ratio of 1 stops short of it on 2 x 20 s logs.
 inline constexpr double kAutoLooseContinuity = 0.1;
 
+// Which of a stiff fit and its continuation retry (IdentifyOptions::
+// loose_continuity_auto) is the result: true for the retry. The converged one
+// of lower cost; when neither converged, the lower (its message, raise the
+// iteration limit, is the one that helps); and the retry whenever it ended
+// below half the stiff fit's cost, converged or not: a converged stiff fit
+// above it is a local minimum, and its standard errors would vouch for wrong
+// constants (docs/identify.md "Angles-only logs from a parameter file": from
+// x / 5 a stiff fit converged at cost 280492, s^2 35, kum reported
+// determined 14 sigma off the truth, where the retry reached the iteration
+// limit at 4514, or with 3000 iterations a stage at 4195.2, the truth's
+// optimum being 4194.7).
+bool KeepContinuationRetry(const FitResult& stiff, const FitResult& retry);
+
 // Whether some log measures a rotor speed (omega_m or omega_t among the
 // fitted channels, FitOptions::use_channel).
 bool AnyRotorSpeedLogged(const std::vector<FitLog>& logs, const FitOptions& options);
