@@ -303,7 +303,8 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                       FormatDouble(kAutoLooseContinuity) +
                       " under --init auto; off under --init params, but a fit on logs without a rotor "
                       "speed that fails, leaves s^2 > 1.2 or residuals the tests flag is repeated "
-                      "with it (docs/identify.md)")
+                      "with it, and the better kept: the retry when it ends below half the first's cost, "
+                      "even unconverged (docs/identify.md)")
       ->capture_default_str();
   sub->add_option("--bound", args->bounds,
                   "NAME=LO:HI bounds narrowing the physical domain (either side may be empty); "

@@ -77,7 +77,7 @@ struct IdentifyOptions {
   // (0: none). EffectiveFitOptions applies it. `init` params with no rotor
   // speed in any training log: a fit that fails, leaves s^2 above 1.2 or
   // residuals the tests flag is repeated with the continuation at
-  // kAutoLooseContinuity, and the converged fit of lower cost is kept
+  // kAutoLooseContinuity, and KeepContinuationRetry chooses the result
   // (IdentifyResult::continuation_retry).
   bool loose_continuity_auto = true;
   bool auto_fix = false;
