@@ -45,23 +45,17 @@ bool AnyRotorSpeedLogged(const std::vector<IdentifyLog>& logs, const FitOptions&
   return std::any_of(logs.begin(), logs.end(),
                      [&](const IdentifyLog& l) { return LogsRotorSpeed(l.log, options); });
 }
-// The second of two fits is kept when it converged and the first did not, or
-// it ended lower.
-bool KeepSecond(const IdentifyResult& first, const IdentifyResult& second) {
-  return second.fit.ok() &&
-         (!first.fit.ok() || second.fit.solver.final_cost < first.fit.solver.final_cost);
-}
 }  // namespace
 
-bool KeepContinuationRetry(const FitResult& stiff, const FitResult& retry) {
+bool KeepRetry(const FitResult& first, const FitResult& retry) {
   // A cost Ceres never evaluated (-1) or a non-finite one ranks last.
   auto cost = [](const FitResult& f) {
     const double c = f.solver.final_cost;
     return std::isfinite(c) && c >= 0 ? c : std::numeric_limits<double>::infinity();
   };
-  const double a = cost(stiff), b = cost(retry);
+  const double a = cost(first), b = cost(retry);
   if (b < 0.5 * a) return true;
-  if (stiff.ok() != retry.ok()) return retry.ok();
+  if (first.ok() != retry.ok()) return retry.ok();
   return b < a;
 }
 
@@ -515,7 +509,7 @@ IdentifyResult IdentifyFromFile(const std::vector<IdentifyLog>& train,
   IdentifyOptions o = options;
   o.fit.loose_continuity_ratio = kAutoLooseContinuity;
   IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
-  const bool keep = KeepContinuationRetry(first.fit, second.fit);
+  const bool keep = KeepRetry(first.fit, second.fit);
   IdentifyResult& kept = keep ? second : first;
   kept.continuation_retry.tried = true;
   kept.continuation_retry.kept = keep;
@@ -537,8 +531,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   if (!options.init_smoothing_auto) return IdentifyOnce(train, validate, start, spec, options);
   // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
   // wider one when that fit failed, left s^2 above kRetryResidualVariance or
-  // left residuals the tests flag; the converged fit of lower cost is kept
-  // (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
+  // left residuals the tests flag; KeepRetry chooses between them (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
   // tacho logs and the wide one does not; the wide one fits 2 x 6 s tacho
   // logs and closed-loop encoder logs, where the narrow one ends in local
   // minima -- one of them at s^2 1.004, the noise level, that only the
@@ -550,7 +543,7 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   if (!WorthRetrying(first)) return first;
   o.init_options.smoothing_sigma = kAutoSmoothing[1];
   IdentifyResult second = IdentifyOnce(train, validate, start, spec, o);
-  IdentifyResult& kept = KeepSecond(first, second) ? second : first;
+  IdentifyResult& kept = KeepRetry(first.fit, second.fit) ? second : first;
   kept.init_smoothing_tried = {kAutoSmoothing[0], kAutoSmoothing[1]};
   return std::move(kept);
 }

@@ -152,25 +152,25 @@ FitResult Ended(FitStatus status, double cost) {
   return f;
 }
 
-// The measured case of KeepContinuationRetry's comment: from x / 5 the stiff
+// The measured case of KeepRetry's comment: from x / 5 the stiff
 // fit converged at a local minimum (s^2 35) and the retry reached the
 // iteration limit 67 x lower; the failure with its "raise the iteration
 // limit" is the result, not the local minimum.
 TEST(Continuation, ARetryFarBelowAConvergedStiffFitIsKeptUnconverged) {
   const FitStatus ok = FitStatus::kConverged, limit = FitStatus::kIterationLimit;
-  EXPECT_TRUE(KeepContinuationRetry(Ended(ok, 280491.82), Ended(limit, 4195.23)));
+  EXPECT_TRUE(KeepRetry(Ended(ok, 280491.82), Ended(limit, 4195.23)));
   // Not far below: the converged stiff fit stays.
-  EXPECT_FALSE(KeepContinuationRetry(Ended(ok, 8000), Ended(limit, 7000)));
+  EXPECT_FALSE(KeepRetry(Ended(ok, 8000), Ended(limit, 7000)));
   // Both converged, or neither: the lower.
-  EXPECT_TRUE(KeepContinuationRetry(Ended(ok, 27861.72), Ended(ok, 7998.39)));
-  EXPECT_FALSE(KeepContinuationRetry(Ended(ok, 7998.39), Ended(ok, 7998.40)));
-  EXPECT_TRUE(KeepContinuationRetry(Ended(limit, 10184.40), Ended(limit, 10000)));
-  EXPECT_FALSE(KeepContinuationRetry(Ended(limit, 4151.6), Ended(limit, 4153.88)));
+  EXPECT_TRUE(KeepRetry(Ended(ok, 27861.72), Ended(ok, 7998.39)));
+  EXPECT_FALSE(KeepRetry(Ended(ok, 7998.39), Ended(ok, 7998.40)));
+  EXPECT_TRUE(KeepRetry(Ended(limit, 10184.40), Ended(limit, 10000)));
+  EXPECT_FALSE(KeepRetry(Ended(limit, 4151.6), Ended(limit, 4153.88)));
   // A converged retry beats an unconverged stiff fit, even above it.
-  EXPECT_TRUE(KeepContinuationRetry(Ended(limit, 4000), Ended(ok, 4100)));
+  EXPECT_TRUE(KeepRetry(Ended(limit, 4000), Ended(ok, 4100)));
   // A fit Ceres never evaluated (cost -1) ranks last.
-  EXPECT_FALSE(KeepContinuationRetry(Ended(limit, 4151.6), Ended(FitStatus::kFailed, -1)));
-  EXPECT_TRUE(KeepContinuationRetry(Ended(FitStatus::kFailed, -1), Ended(limit, 4151.6)));
+  EXPECT_FALSE(KeepRetry(Ended(limit, 4151.6), Ended(FitStatus::kFailed, -1)));
+  EXPECT_TRUE(KeepRetry(Ended(FitStatus::kFailed, -1), Ended(limit, 4151.6)));
 }
 
 TEST(Continuation, InvalidOptionsAreRejected) {

@@ -68,8 +68,8 @@ struct IdentifyOptions {
   InitKind init = InitKind::kParams;
   InitialEstimateOptions init_options;  // --init auto
   // --init auto: smoothing width chosen by Identify (0.04 s, then 0.1 s when
-  // that fit fails or leaves s^2 > 1.2; the converged fit of lower cost is
-  // kept); false: init_options.smoothing_sigma as given.
+  // that fit fails, leaves s^2 > 1.2 or flagged residuals; KeepRetry chooses
+  // the result); false: init_options.smoothing_sigma as given.
   bool init_smoothing_auto = true;
   // `init` auto: the fits run the continuation (FitOptions::
   // loose_continuity_ratio) at kAutoLooseContinuity when fit.
@@ -77,7 +77,7 @@ struct IdentifyOptions {
   // (0: none). EffectiveFitOptions applies it. `init` params with no rotor
   // speed in any training log: a fit that fails, leaves s^2 above 1.2 or
   // residuals the tests flag is repeated with the continuation at
-  // kAutoLooseContinuity, and KeepContinuationRetry chooses the result
+  // kAutoLooseContinuity, and KeepRetry chooses the result
   // (IdentifyResult::continuation_retry).
   bool loose_continuity_auto = true;
   bool auto_fix = false;
@@ -100,18 +100,20 @@ struct IdentifyOptions {
 // truth's 0.884); a ratio of 1 stops short of it on 2 x 20 s logs.
 inline constexpr double kAutoLooseContinuity = 0.1;
 
-// Which of a stiff fit and its continuation retry (IdentifyOptions::
-// loose_continuity_auto) is the result: true for the retry. The converged one
-// of lower cost; when neither converged, the lower (its message, raise the
-// iteration limit, is the one that helps); and the retry whenever it ended
-// below half the stiff fit's cost, converged or not: a converged stiff fit
-// above it is a local minimum, and its standard errors would vouch for wrong
-// constants (docs/identify.md "Angles-only logs from a parameter file": from
+// Which of a fit and its retry on the same logs is the result (Identify's
+// two: the wider smoothing under `init` auto, init_smoothing_auto; the
+// continuation under `init` params, loose_continuity_auto): true for the
+// retry. The converged one of lower cost; when neither converged, the lower
+// (its message, raise the iteration limit, is the one that helps); and the
+// retry whenever it ended below half the first fit's cost, converged or not:
+// a converged fit that far above is a local minimum, and its standard errors
+// would vouch for wrong constants (docs/identify.md "Angles-only logs from a
+// parameter file": from
 // x / 5 a stiff fit converged at cost 280492, s^2 35, kum reported
 // determined 14 sigma off the truth, where the retry reached the iteration
 // limit at 4514, or with 3000 iterations a stage at 4195.2, the truth's
 // optimum being 4194.7).
-bool KeepContinuationRetry(const FitResult& stiff, const FitResult& retry);
+bool KeepRetry(const FitResult& first, const FitResult& retry);
 
 // Whether some log measures a rotor speed (omega_m or omega_t among the
 // fitted channels, FitOptions::use_channel).
