@@ -531,7 +531,8 @@ IdentifyResult Identify(const std::vector<IdentifyLog>& train,
   if (!options.init_smoothing_auto) return IdentifyOnce(train, validate, start, spec, options);
   // `init` auto with the smoothing left to it: kAutoSmoothing[0] first, the
   // wider one when that fit failed, left s^2 above kRetryResidualVariance or
-  // left residuals the tests flag; KeepRetry chooses between them (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
+  // left residuals the tests flag; KeepRetry chooses between them
+  // (measured, docs/identify.md: the narrow kernel fits open-loop 2 x 20 s
   // tacho logs and the wide one does not; the wide one fits 2 x 6 s tacho
   // logs and closed-loop encoder logs, where the narrow one ends in local
   // minima -- one of them at s^2 1.004, the noise level, that only the

@@ -84,7 +84,10 @@ std::vector<Sample> LogSamples(const Log& log, const std::string& name, double s
     if (!log.measured[c]) {
       throw InputError(log.source + " (log " + name + "): `init` auto needs the rotor speeds " +
                        "omega_m and omega_t (in any unit); column " + StateName(c) +
-                       " is missing; give them, or start from the parameter file (`init` params)");
+                       " is missing; give them, or start from the parameter file (`init` "
+                       "params; on angles-only logs the fit has reached the optimum from a file "
+                       "2 to 5 times off every constant, given the iterations: docs/identify.md "
+                       "\"Angles-only logs from a parameter file\")");
     }
   }
   for (int c : {kAlphaV, kAlphaH}) {

@@ -108,11 +108,10 @@ inline constexpr double kAutoLooseContinuity = 0.1;
 // retry whenever it ended below half the first fit's cost, converged or not:
 // a converged fit that far above is a local minimum, and its standard errors
 // would vouch for wrong constants (docs/identify.md "Angles-only logs from a
-// parameter file": from
-// x / 5 a stiff fit converged at cost 280492, s^2 35, kum reported
-// determined 14 sigma off the truth, where the retry reached the iteration
-// limit at 4514, or with 3000 iterations a stage at 4195.2, the truth's
-// optimum being 4194.7).
+// parameter file": from x / 5 a stiff fit converged at cost 280492, s^2 35,
+// kum reported determined 14 sigma off the truth, where the retry reached the
+// iteration limit at 4514, or with 3000 iterations a stage at 4195.2, the
+// truth's optimum being 4194.7).
 bool KeepRetry(const FitResult& first, const FitResult& retry);
 
 // Whether some log measures a rotor speed (omega_m or omega_t among the
