@@ -573,6 +573,12 @@ std::string SpeedScaleTable(const IdentifyResult& r) {
 
 }  // namespace
 
+std::string AnglesOnlyFarStartHint() {
+  return "hint: from a far start on angles-only logs, --loose-continuity 1 --first-stage-fix "
+         "a2,a3,ktm,ktt,kg,a6,a7 --max-iterations 3000 has reached the optimum where this retry "
+         "did not (docs/identify.md \"Angles-only logs from a parameter file\")";
+}
+
 std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& options) {
   const FitResult& fit = r.fit;
   std::ostringstream out;
@@ -621,6 +627,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
   }
   out << "\n";
   if (!r.ok) out << "FAILED: " << r.message << "\n";
+  if (!r.ok && cr.tried) out << AnglesOnlyFarStartHint() << "\n";
   const bool analysed = fit.ok() && fit.singular_values.size() > 0;
   if (analysed) {
     out << "residual variance s^2 = " << Fmt("%.4g", fit.residual_variance) << " (dof " << fit.dof

@@ -173,6 +173,29 @@ TEST(Continuation, ARetryFarBelowAConvergedStiffFitIsKeptUnconverged) {
   EXPECT_TRUE(KeepRetry(Ended(FitStatus::kFailed, -1), Ended(limit, 4151.6)));
 }
 
+// A failed fit whose retry ran names the flags that went further
+// (docs/identify.md "Measured in session 21"); a failure without the retry,
+// or a retry that succeeded, does not.
+TEST(Continuation, AFailedRetryPointsToTheFarStartRecipe) {
+  IdentifyResult r;
+  r.ok = false;
+  r.message = "the fit reached the iteration limit (3000) before converging";
+  r.continuation_retry.tried = true;
+  r.continuation_retry.kept = true;
+  r.continuation_retry.retry_status = FitStatus::kIterationLimit;
+  r.continuation_retry.retry_cost = 4195.23;
+  const IdentifyOptions o;
+  const std::string text = IdentifyReportText(r, o);
+  EXPECT_NE(text.find(AnglesOnlyFarStartHint()), std::string::npos) << text;
+  EXPECT_NE(AnglesOnlyFarStartHint().find("--first-stage-fix a2,a3,ktm,ktt,kg,a6,a7"),
+            std::string::npos);
+  r.continuation_retry.tried = false;
+  EXPECT_EQ(IdentifyReportText(r, o).find("hint: from a far start"), std::string::npos);
+  r.continuation_retry.tried = true;
+  r.ok = true;
+  EXPECT_EQ(IdentifyReportText(r, o).find("hint: from a far start"), std::string::npos);
+}
+
 TEST(Continuation, InvalidOptionsAreRejected) {
   FitOptions o;
   std::string why;

@@ -72,6 +72,13 @@ std::string ResidualSummary(const IdentifyResult& result);
 
 std::string IdentifyReportText(const IdentifyResult& result, const IdentifyOptions& options);
 
+// The line IdentifyReportText adds after a failed fit whose continuation
+// retry ran (ContinuationRetry::tried: angles-only logs from a parameter
+// file): the flags that reached the optimum from x / 5 on both angles-only
+// realisations measured, where the retry did on one (docs/identify.md
+// "Measured in session 21").
+std::string AnglesOnlyFarStartHint();
+
 // Per log (training and held-out): <dir>/<log>_fit.csv (t, inputs, and per
 // scored channel the measurement, the free run <ch>_sim (empty after a
 // divergence) and the k-step prediction <ch>_pred) and <dir>/<log>_fit.png,
