@@ -352,8 +352,9 @@ void RegisterIdentify(CLI::App& app, CommandRegistry& registry) {
                   "--init auto: width (standard deviation) of the Gaussian kernel that smooths "
                   "the logs before their derivatives are taken [s], or auto: 0.04 s, and 0.1 s "
                   "as well when that fit fails, leaves s^2 > 1.2 or leaves residuals the residual "
-                  "tests flag (the converged fit of lower cost is kept, or the second when it ends "
-                  "below half the first's cost, even unconverged; docs/identify.md)")
+                  "tests flag (kept: the second when it ends below half the first's cost, even "
+                  "unconverged; else the converged one, or the lower in cost when both or neither "
+                  "converged; docs/identify.md)")
       ->capture_default_str();
   sub->add_flag("--auto-fix", args->auto_fix,
                 "Fix the parameters the data cannot determine at their INIT value and fit again");
