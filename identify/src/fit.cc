@@ -1397,24 +1397,34 @@ struct Identifiability {
 };
 
 // Identifiability: eigen-decomposition of the reduced information matrix.
-// The analysis works in the linear relative coordinates u_i = p_i / scale_i
-// of every parameter, whatever the fit's own coordinates: for a log-scaled
-// parameter dr/du = (dr/dtheta) scale_i / p_i (exact, no cancellation). In
-// theta a parameter that tends to 0 would lose its sensitivity
-// (dr/dtheta = p dr/dp -> 0) and with it the uncertainty it induces in the
-// others; in u it keeps dr/dp. Rescales *jac's parameter columns to u; fills
-// the singular values and vectors, null directions, relative standard errors
+// The analysis's units a_i (fit.h "Uncertainty"): |estimate| for a
+// log-scaled parameter, not below kAnalysisScaleFloor x its start; the fit's
+// scale (start or |nominal|) for a signed one.
+void SetAnalysisScales(FitResult* res) {
+  for (int i = 0; i < kNumParameters; ++i) {
+    res->analysis_scale[i] =
+        res->log_scale[i] ? std::max(std::abs(res->estimate[i]), kAnalysisScaleFloor * res->scale[i])
+                          : res->scale[i];
+  }
+}
+
+// The analysis works in the linear relative coordinates u_i = p_i / a_i
+// of every parameter, whatever the fit's own coordinates: dr/du =
+// (dr/dtheta) a_i / p_i for a log-scaled parameter (p = scale exp(theta)),
+// (dr/dtheta) a_i / scale_i for a linear one (exact, no cancellation).
+// Rescales *jac's parameter columns to u; fills the analysis scales, the
+// singular values and vectors, null directions, relative standard errors
 // and the unidentifiable parameters of *res.
 Identifiability AnalyseIdentifiability(ceres::CRSMatrix* jac, const FitOptions& o,
                                        int num_offsets, FitResult* res) {
   const int nf = static_cast<int>(res->free.size());
   const double s = std::sqrt(res->residual_variance);
+  SetAnalysisScales(res);
   for (int e = 0; e < static_cast<int>(jac->values.size()); ++e) {
     const int c = jac->cols[e];
-    if (c < nf && res->log_scale[res->free[c]]) {
-      const int i = res->free[c];
-      jac->values[e] *= res->scale[i] / res->estimate[i];
-    }
+    if (c >= nf) continue;
+    const int i = res->free[c];
+    jac->values[e] *= res->analysis_scale[i] / (res->log_scale[i] ? res->estimate[i] : res->scale[i]);
   }
   Analysis analysis = ReducedInformation(*jac, nf + num_offsets);
   Identifiability id;
@@ -1624,9 +1634,9 @@ void StoreOffsetErrors(const FitProblem& fp, const Identifiability& id, FitResul
   fp.speed.StoreErrors(id.offsets, q, res);  // the speed scales follow the offsets
 }
 
-// Covariance, standard errors and correlation of the parameters from theta's
-// covariance C: cov(p) = s^2 S C S, S = diag(scale); undefined (NaN) for the
-// flagged parameters.
+// Covariance, standard errors and correlation of the parameters from the
+// covariance C of u: cov(p) = s^2 A C A, A = diag(analysis_scale); undefined
+// (NaN) for the flagged parameters.
 void ParameterCovariance(const RowMajorMatrix& C, const ThetaLayout& layout,
                          const Identifiability& id, FitResult* res) {
   const int nf = static_cast<int>(res->free.size());
@@ -1639,7 +1649,7 @@ void ParameterCovariance(const RowMajorMatrix& C, const ThetaLayout& layout,
       const int i = res->free[a], j = res->free[b];
       if (id.flagged.count(i) || id.flagged.count(j)) continue;
       res->covariance(a, b) = res->residual_variance * C(layout.slot[i], layout.slot[j]) *
-                              res->scale[i] * res->scale[j];
+                              res->analysis_scale[i] * res->analysis_scale[j];
     }
   }
   for (int a = 0; a < nf; ++a) {

@@ -297,14 +297,14 @@ TEST(Fit, RecoversTheExampleParametersWithinThreeStandardErrors) {
 
   // The reduced information matrix (block Schur elimination of the states)
   // and ceres::Covariance (QR of the compressed problem) agree:
-  // cov(u) = s^2 F^-1 (u = p / scale).
+  // cov(u) = s^2 F^-1 (u = p / analysis_scale).
   const int nf = static_cast<int>(fit.free.size());
   const Eigen::MatrixXd Finv = fit.singular_vectors *
                                fit.singular_values.cwiseAbs2().cwiseInverse().asDiagonal() *
                                fit.singular_vectors.transpose();
   for (int a = 0; a < nf; ++a) {
     const int i = fit.free[a];
-    const double var_u = fit.covariance(a, a) / (fit.scale[i] * fit.scale[i]);
+    const double var_u = fit.covariance(a, a) / (fit.analysis_scale[i] * fit.analysis_scale[i]);
     EXPECT_NEAR(var_u / (fit.residual_variance * Finv(a, a)), 1.0, 1e-6)
         << ParameterTable()[i].name;
   }
@@ -476,6 +476,45 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   ASSERT_TRUE(user.ok) << user.message;
   EXPECT_EQ(user.fit.solver.recentring, Recentring::kNone);
   EXPECT_EQ(user.fit.solver.recentring_iterations, 0);
+}
+
+// The analysis is in units of the estimate (fit.h "Uncertainty"), so two
+// starts that end at the same optimum give the same verdicts and errors:
+// before, with the start as the unit, a start 100 x off made every relative
+// error 100 x off (at the walkthrough's optimum, from starts x / 100 in Bv,
+// Fv, kg: 24 constants "not determined" against 5 from the truth).
+TEST(Fit, TheAnalysisDoesNotDependOnTheStart) {
+  const Parameters truth = Truth();
+  const double seconds = trms::testing::LogSeconds(8.0, 4.0);
+  const Log a = MakeLog(truth, ExcitationType::kMultisine, 1, seconds, 0.001);
+  const Log b = MakeLog(truth, ExcitationType::kPrbs, 2, seconds, 0.001);
+  const std::vector<FitLog> logs = {{"ms", &a}, {"prbs", &b}};
+  FitOptions o;
+  o.num_threads = 2;
+  const FitResult near = FitParameters(logs, truth, ParameterSpec::Default(), o);
+  Parameters far_start = truth;
+  far_start[kBv] *= 3;
+  far_start[kFh] /= 3;
+  far_start[kKg] /= 3;
+  const FitResult far = FitParameters(logs, far_start, ParameterSpec::Default(), o);
+  ASSERT_TRUE(near.ok()) << near.message;
+  ASSERT_TRUE(far.ok()) << far.message;
+  EXPECT_EQ(near.unidentifiable, far.unidentifiable);
+  for (size_t q = 0; q < near.free.size(); ++q) {
+    const int i = near.free[q];
+    const std::string name = ParameterTable()[i].name;
+    ASSERT_EQ(far.free[q], i);
+    // The same optimum: estimates and standard errors agree closely.
+    if (!near.IsIdentifiable(i)) continue;
+    EXPECT_NEAR(far.estimate[i], near.estimate[i], 0.05 * near.std_error[q]) << name;
+    EXPECT_NEAR(far.std_error[q] / near.std_error[q], 1.0, 0.02) << name;
+    // A positive constant's relative error is its standard error over its estimate.
+    if (near.log_scale[i]) {
+      for (const FitResult* f : {&near, &far}) {
+        EXPECT_NEAR(f->relative_std_error[q] * f->estimate[i] / f->std_error[q], 1.0, 1e-6) << name;
+      }
+    }
+  }
 }
 
 // The warm-start overload: from a converged fit's estimate and its segment

@@ -59,13 +59,16 @@
 //  * s^2 = 2 cost / dof, dof = m_meas - n_free - 6 n_logs (the continuity
 //    residuals pin all but one state per log).
 //  * Identifiability and covariance are computed in the linear relative
-//    coordinates u_i = p_i / scale_i of every parameter (scale_i = the start
-//    value, or |nominal|), whatever coordinates the fit moved in: a unit of
-//    u is 100 % of the start value (under --init auto, trms::Identify
-//    repeats a fit that ends far from its start from its estimate, so that
-//    there the unit is the estimate: identify.cc RefitAtEstimate). (In the log coordinates a parameter that
-//    tends to 0 loses its sensitivity dr/dtheta = p dr/dp and hides the
-//    uncertainty it induces in the others; dr/du = scale dr/dp keeps it.)
+//    coordinates u_i = p_i / a_i of every parameter, whatever coordinates
+//    the fit moved in. For a log-scaled (positive) parameter a_i = |the
+//    estimate|, so that a unit of u is 100 % of the estimate and the verdicts
+//    do not depend on the start (from a start 100 x off, units of the start
+//    made relative errors 100 x off either way); a signed one keeps its start
+//    (or |nominal|) as the unit, since it may end at or across 0. The unit is
+//    never below kAnalysisScaleFloor x the start: in the log coordinates a
+//    parameter that tends to 0 loses its sensitivity dr/dtheta = p dr/dp and
+//    hides the uncertainty it induces in the others; dr/du = a dr/dp with
+//    a floored keeps it.
 //  * Identifiability: F = the reduced (states eliminated by their Schur
 //    complement) Gauss-Newton matrix of u, J_u^T (I - P_x) J_u. Its
 //    eigen-decomposition gives the singular values sigma_k of the scaled
@@ -307,6 +310,10 @@ struct SolverInfo {
   std::string linear_solver;
 };
 
+// The analysis's unit of a log-scaled parameter is its estimate, but not
+// below this fraction of its start (fit.h "Uncertainty").
+inline constexpr double kAnalysisScaleFloor = 1e-3;
+
 struct FitResult {
   FitStatus status = FitStatus::kFailed;
   std::string message;
@@ -315,9 +322,13 @@ struct FitResult {
   ParameterSpec spec;
   std::array<double, kNumParameters> scale{};
   std::array<bool, kNumParameters> log_scale{};  // p = scale exp(theta) where true
+  // The analysis's unit of each parameter ("Uncertainty" above): |estimate|
+  // for a log-scaled one (not below kAnalysisScaleFloor x scale), scale else.
+  std::array<double, kNumParameters> analysis_scale{};
   std::vector<int> free;              // free parameter indices (the order below)
   std::vector<double> std_error;      // [unit]; NaN when undefined
-  std::vector<double> relative_std_error;  // s sqrt(F^+_ii) = std error / scale; inf if null
+  // s sqrt(F^+_ii) = std error / analysis_scale; inf if null.
+  std::vector<double> relative_std_error;
   Eigen::MatrixXd covariance;         // free x free [units]; NaN rows for undefined
   Eigen::MatrixXd correlation;
   Eigen::VectorXd singular_values;    // descending
