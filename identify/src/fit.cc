@@ -329,7 +329,13 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p) {
   }
   // Unmeasured rotor speeds: each rotor's own equation, RK4 on the ZOH input.
   // (The model's actuator gives the torque of a voltage log; an asymmetric
-  // propeller's drag takes its negative-speed branch where w < 0.)
+  // propeller's drag takes its negative-speed branch where w < 0.) The
+  // substeps keep h x the rotor's rate (B + 2 k |w|) / I within RK4's
+  // stability interval; a rotor that settles in a small fraction of the sample
+  // (a start with a tiny inertia: rate dt > kSettled) follows its steady
+  // speed instead, where RK4's fixed 4 substeps had overflowed to NaN.
+  constexpr double kStableStep = 2.0;  // h x rate (RK4: stable to 2.78)
+  constexpr double kSettled = 2000.0;  // rate dt: exp(-2000), settled
   const double inertia[2] = {p.a7, p.a6};
   const double drag[2] = {p.ktv, p.kth};
   const double drag_back[2] = {p.structure.IsActive(kKtvNeg) ? p.ktv_neg : p.ktv,
@@ -351,8 +357,17 @@ std::vector<StateVector> GuessStates(const Log& log, const Parameters& p) {
       g[k](c) = w;
       if (k + 1 == n) break;
       const double tau = torque(k);
-      const int sub = 4;
-      const double h = (log.t[k + 1] - log.t[k]) / sub;
+      const double dt = log.t[k + 1] - log.t[k];
+      const double w_ss = SteadyRotorSpeed(tau < 0 ? drag_back[r] : drag[r], visc[r], tau);
+      const double rate =
+          (visc[r] + 2 * std::max(drag[r], drag_back[r]) * std::max(std::abs(w), std::abs(w_ss))) /
+          inertia[r];
+      if (!(rate * dt <= kSettled)) {
+        w = w_ss;
+        continue;
+      }
+      const int sub = std::max(4, static_cast<int>(std::ceil(rate * dt / kStableStep)));
+      const double h = dt / sub;
       for (int s = 0; s < sub; ++s) {
         const double k1 = f(w, tau), k2 = f(w + 0.5 * h * k1, tau), k3 = f(w + 0.5 * h * k2, tau),
                      k4 = f(w + h * k3, tau);
@@ -1221,9 +1236,11 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
     so.callbacks = {&callback};
     ceres::Solve(so, fp->problem.get(), &summary);
     so.callbacks.clear();
-    iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    // (Ceres leaves the counts at -1 and the costs at -1 when the problem
+    // failed before its first evaluation.)
+    iterations += std::max(0, summary.num_successful_steps) + std::max(0, summary.num_unsuccessful_steps);
     seconds += summary.total_time_in_seconds;
-    if (k == 0) initial_cost = summary.initial_cost;
+    if (k == 0) initial_cost = summary.initial_cost >= 0 ? summary.initial_cost : kNaN;
     stopped_statistically = callback.stopped();
     const bool converged = summary.termination_type == ceres::CONVERGENCE ||
                            summary.termination_type == ceres::USER_SUCCESS;
@@ -1244,7 +1261,7 @@ ceres::Solver::Summary SolveFit(const ParameterSpec& spec, const FitOptions& o, 
                             : summary.message;
   res->solver.seconds = seconds;
   res->solver.initial_cost = initial_cost;
-  res->solver.final_cost = summary.final_cost;
+  res->solver.final_cost = summary.final_cost >= 0 ? summary.final_cost : kNaN;
   res->solver.num_residuals = summary.num_residuals;
   res->solver.num_parameter_blocks = summary.num_parameter_blocks;
   res->solver.num_parameters = summary.num_effective_parameters;

@@ -582,9 +582,14 @@ std::string AnglesOnlyFarStartHint() {
 std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& options) {
   const FitResult& fit = r.fit;
   std::ostringstream out;
-  out << "trms identify: " << FitStatusName(fit.status) << " after " << fit.solver.iterations
-      << " iterations (" << Fmt("%.2f", fit.solver.seconds) << " s), cost "
-      << Fmt("%.6g", fit.solver.initial_cost) << " -> " << Fmt("%.6g", fit.solver.final_cost);
+  if (std::isfinite(fit.solver.initial_cost)) {
+    out << "trms identify: " << FitStatusName(fit.status) << " after " << fit.solver.iterations
+        << " iterations (" << Fmt("%.2f", fit.solver.seconds) << " s), cost "
+        << Fmt("%.6g", fit.solver.initial_cost) << " -> " << Fmt("%.6g", fit.solver.final_cost);
+  } else {
+    out << "trms identify: " << FitStatusName(fit.status) << " before its first iteration (no cost "
+        << "evaluated at the start)";
+  }
   if (r.rounds.size() > 1) out << ", " << r.rounds.size() << " rounds (--auto-fix)";
   if (fit.solver.recentring == Recentring::kRepeated) {
     out << "; repeated from its estimate (far from the start) for the analysis, "

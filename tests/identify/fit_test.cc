@@ -517,6 +517,35 @@ TEST(Fit, TheAnalysisDoesNotDependOnTheStart) {
   }
 }
 
+// The guess of an unlogged rotor speed from its own equation stays finite and
+// follows the steady speed when the start's rotor settles far faster than a
+// sample (a far start's tiny tail inertia: 1e-4 x, time constant ~0.1 ms).
+// RK4 with 4 fixed substeps had overflowed to NaN there, and the fit failed
+// with Ceres' "invalid value" before its first iteration.
+TEST(GuessStates, AStiffRotorFollowsItsSteadySpeed) {
+  const Parameters truth = Truth();
+  const Log log = MakeLog(truth, ExcitationType::kPrbs, 3, 4.0, 0.0, "alpha_v,alpha_h");
+  Parameters p = truth;
+  p.a6 *= 1e-4;
+  p.kth *= 1e-4;
+  const std::vector<StateVector> stiff = GuessStates(log, p);
+  const std::vector<StateVector> normal = GuessStates(log, truth);
+  ASSERT_EQ(stiff.size(), log.size());
+  double max_lag = 0, max_speed = 0;
+  for (size_t k = 1; k < log.size(); ++k) {
+    ASSERT_TRUE(stiff[k].allFinite()) << "sample " << k;
+    ASSERT_TRUE(normal[k].allFinite()) << "sample " << k;
+    // Settled: the speed at sample k is the steady speed of the input held since k - 1.
+    const double tau = log.u[k - 1](1);
+    const double ss = (tau >= 0 ? 1 : -1) *
+                      (-p.Btr + std::sqrt(p.Btr * p.Btr + 4 * p.kth * std::abs(tau))) / (2 * p.kth);
+    max_lag = std::max(max_lag, std::abs(stiff[k](kOmegaT) - ss));
+    max_speed = std::max(max_speed, std::abs(ss));
+  }
+  EXPECT_GT(max_speed, 0);
+  EXPECT_LT(max_lag, 1e-6 * max_speed);
+}
+
 // The warm-start overload: from a converged fit's estimate and its segment
 // states and encoder offsets the fit starts at that fit's optimum; a log the
 // earlier fit does not name is guessed from the logs as before.
