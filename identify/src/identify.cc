@@ -147,12 +147,13 @@ std::array<double, kNx> ScaleStart(const FitResult& fit, const FitOptions& o) {
   return s;
 }
 
-// The analysis at the optimum (fit.h "Uncertainty") works in units of the
-// fit's start. A start far from the estimate -- --init auto's computed start
-// of a weakly pinned group can be x10-100 off -- mis-scales it: the relative
-// errors and the near-null directions are those of the start, and constants
-// the logs determine are flagged. True when some free constant ended outside
-// [1/2, 2] x its (nonzero) start.
+// --init auto's computed start of a weakly pinned group can be x10-100 off
+// the estimate. Such a fit is repeated from its estimate (RefitAtEstimate):
+// a second round, which on closed-loop angles-only logs went on from a
+// converged 11951 to the optimum 4195 (docs/identify.md "The repeat is a
+// second round"). (It was first made because the analysis worked in units of
+// the start; it now works in units of the estimate, fit.h "Uncertainty".)
+// True when some free constant ended outside [1/2, 2] x its (nonzero) start.
 bool FarFromStart(const FitResult& fit) {
   for (int i : fit.free) {
     const double s = std::abs(fit.start[i]), e = std::abs(fit.estimate[i]);
@@ -161,8 +162,7 @@ bool FarFromStart(const FitResult& fit) {
   return false;
 }
 
-// Repeats a converged fit from its own estimate (and fitted speed scales),
-// so that the analysis and the covariance are in the estimate's units. The
+// Repeats a converged fit from its own estimate (and fitted speed scales). The
 // repeat starts at the optimum (it may still creep along a weak direction); the result counts
 // both fits' iterations and time, the first one's initial cost and
 // termination. Keeps the first fit, with a warning, if the repeat does not
@@ -178,8 +178,7 @@ FitResult RefitAtEstimate(const std::vector<FitLog>& logs, const FitResult& firs
     kept.solver.recentring = Recentring::kRepeatFailed;
     kept.warnings.push_back(
         "the fit ended far from the computed start, and its repeat from the estimate ended " +
-        std::string(FitStatusName(again.status)) +
-        ": the relative errors and near-null directions are in units of the start");
+        std::string(FitStatusName(again.status)) + ": the first fit is kept");
     return kept;
   }
   again.start = first.start;

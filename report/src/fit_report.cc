@@ -592,7 +592,7 @@ std::string IdentifyReportText(const IdentifyResult& r, const IdentifyOptions& o
   }
   if (r.rounds.size() > 1) out << ", " << r.rounds.size() << " rounds (--auto-fix)";
   if (fit.solver.recentring == Recentring::kRepeated) {
-    out << "; repeated from its estimate (far from the start) for the analysis, "
+    out << "; repeated from its estimate (far from the start), "
         << fit.solver.recentring_iterations << " of the iterations";
   } else if (fit.solver.recentring == Recentring::kRepeatFailed) {
     out << "; its repeat from the estimate (far from the start) did not converge";

@@ -416,10 +416,9 @@ TEST(Fit, FlaggedParametersGetNoStandardError) {
   }
 }
 
-// The analysis works in units of the fit's start (fit.h "Uncertainty").
 // --init auto's computed start can be far from the estimate; such a fit is
-// repeated from its estimate (identify.cc), so that its relative errors are
-// in units of the estimate. A start the user gave (--init params) is kept.
+// repeated from its estimate (identify.cc FarFromStart: a second round). A
+// start the user gave (--init params) is not repeated.
 TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
   const Parameters truth = Truth();
   const double seconds = trms::testing::LogSeconds(8.0, 4.0);
