@@ -484,9 +484,11 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
 // Fv, kg: 24 constants "not determined" against 5 from the truth).
 TEST(Fit, TheAnalysisDoesNotDependOnTheStart) {
   const Parameters truth = Truth();
-  const double seconds = trms::testing::LogSeconds(8.0, 4.0);
-  const Log a = MakeLog(truth, ExcitationType::kMultisine, 1, seconds, 0.001);
-  const Log b = MakeLog(truth, ExcitationType::kPrbs, 2, seconds, 0.001);
+  // 8 s logs in every build: on the sanitizer build's usual 4 s the two
+  // starts stop at different points of a weakly pinned valley (standard
+  // errors 3-5x apart), which is not the question here.
+  const Log a = MakeLog(truth, ExcitationType::kMultisine, 1, 8.0, 0.001);
+  const Log b = MakeLog(truth, ExcitationType::kPrbs, 2, 8.0, 0.001);
   const std::vector<FitLog> logs = {{"ms", &a}, {"prbs", &b}};
   FitOptions o;
   o.num_threads = 2;
@@ -507,10 +509,12 @@ TEST(Fit, TheAnalysisDoesNotDependOnTheStart) {
     if (!near.IsIdentifiable(i)) continue;
     EXPECT_NEAR(far.estimate[i], near.estimate[i], 0.05 * near.std_error[q]) << name;
     EXPECT_NEAR(far.std_error[q] / near.std_error[q], 1.0, 0.02) << name;
-    // A positive constant's relative error is its standard error over its estimate.
+    // A positive constant's relative error is its standard error over its
+    // estimate (the two come from two computations of the covariance, which
+    // agree to ~1e-5 here; the start as the unit would be 3x off).
     if (near.log_scale[i]) {
       for (const FitResult* f : {&near, &far}) {
-        EXPECT_NEAR(f->relative_std_error[q] * f->estimate[i] / f->std_error[q], 1.0, 1e-6) << name;
+        EXPECT_NEAR(f->relative_std_error[q] * f->estimate[i] / f->std_error[q], 1.0, 1e-3) << name;
       }
     }
   }
