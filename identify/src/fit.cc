@@ -1415,13 +1415,13 @@ struct Identifiability {
 
 // Identifiability: eigen-decomposition of the reduced information matrix.
 // The analysis's units a_i (fit.h "Uncertainty"): |estimate| for a
-// log-scaled parameter, not below kAnalysisScaleFloor x its start; the fit's
-// scale (start or |nominal|) for a signed one.
+// log-scaled parameter that did not collapse below kCollapsedFraction x its
+// start; the fit's scale (start or |nominal|) otherwise.
 void SetAnalysisScales(FitResult* res) {
   for (int i = 0; i < kNumParameters; ++i) {
-    res->analysis_scale[i] =
-        res->log_scale[i] ? std::max(std::abs(res->estimate[i]), kAnalysisScaleFloor * res->scale[i])
-                          : res->scale[i];
+    const double e = std::abs(res->estimate[i]);
+    const bool relative = res->log_scale[i] && e >= kCollapsedFraction * res->scale[i];
+    res->analysis_scale[i] = relative ? e : res->scale[i];
   }
 }
 

@@ -549,6 +549,42 @@ TEST(GuessStates, AStiffRotorFollowsItsSteadySpeed) {
   EXPECT_LT(max_lag, 1e-6 * max_speed);
 }
 
+// A constant the logs do not hold up collapses toward 0 in the fit's log
+// coordinates (a4 here: one multisine log from Table I, a4 cos^2 + a5
+// determined, a4 alone not). In units of its tiny estimate its direction would
+// turn numerically null and make every parameter with a component in it
+// "not determined" (measured on this log with a4's unit 1e-3 x its start: a3,
+// ktt, Cc and kg flagged besides a2, a4, a5, and a pseudo-inverse
+// covariance); it keeps its start as the unit.
+TEST(Fit, ACollapsedConstantKeepsItsStartAsTheAnalysisUnit) {
+  const Parameters truth = Truth();
+  const Log a = MakeLog(truth, ExcitationType::kMultisine, 3, 60.0, 0.001);
+  FitOptions o;
+  o.num_threads = 2;
+  const Parameters start = NominalParameters();
+  const FitResult r = FitParameters({{"ms", &a}}, start, ParameterSpec::Default(), o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  int collapsed = 0;
+  for (size_t q = 0; q < r.free.size(); ++q) {
+    const int i = r.free[q];
+    if (!r.log_scale[i]) {
+      EXPECT_EQ(r.analysis_scale[i], r.scale[i]) << ParameterTable()[i].name;
+    } else if (r.estimate[i] < kCollapsedFraction * start[i]) {
+      ++collapsed;
+      EXPECT_EQ(r.analysis_scale[i], start[i]) << ParameterTable()[i].name;
+      EXPECT_FALSE(r.IsIdentifiable(i)) << ParameterTable()[i].name;
+    } else {
+      EXPECT_EQ(r.analysis_scale[i], r.estimate[i]) << ParameterTable()[i].name;
+    }
+  }
+  std::cout << "collapsed: " << collapsed << ", covariance " << r.covariance_info.algorithm
+            << ", not determined:";
+  for (int i : r.unidentifiable) std::cout << " " << ParameterTable()[i].name;
+  std::cout << "\n";
+  EXPECT_GE(collapsed, 1);
+  EXPECT_EQ(r.covariance_info.algorithm, "SPARSE_QR");
+}
+
 // The warm-start overload: from a converged fit's estimate and its segment
 // states and encoder offsets the fit starts at that fit's optimum; a log the
 // earlier fit does not name is guessed from the logs as before.

@@ -64,11 +64,12 @@
 //    estimate|, so that a unit of u is 100 % of the estimate and the verdicts
 //    do not depend on the start (from a start 100 x off, units of the start
 //    made relative errors 100 x off either way); a signed one keeps its start
-//    (or |nominal|) as the unit, since it may end at or across 0. The unit is
-//    never below kAnalysisScaleFloor x the start: in the log coordinates a
-//    parameter that tends to 0 loses its sensitivity dr/dtheta = p dr/dp and
-//    hides the uncertainty it induces in the others; dr/du = a dr/dp with
-//    a floored keeps it.
+//    (or |nominal|) as the unit, since it may end at or across 0. So does a
+//    positive one the fit drove below kCollapsedFraction x its start (toward
+//    0: the logs do not hold it up): in the log coordinates a parameter that
+//    tends to 0 loses its sensitivity dr/dtheta = p dr/dp, and in units of a
+//    tiny estimate its direction turns numerically null and hides the
+//    uncertainty it induces in the others; dr/du = start dr/dp keeps it.
 //  * Identifiability: F = the reduced (states eliminated by their Schur
 //    complement) Gauss-Newton matrix of u, J_u^T (I - P_x) J_u. Its
 //    eigen-decomposition gives the singular values sigma_k of the scaled
@@ -310,9 +311,10 @@ struct SolverInfo {
   std::string linear_solver;
 };
 
-// The analysis's unit of a log-scaled parameter is its estimate, but not
-// below this fraction of its start (fit.h "Uncertainty").
-inline constexpr double kAnalysisScaleFloor = 1e-3;
+// A log-scaled parameter whose estimate ended below this fraction of its
+// start has its start, not its estimate, as the analysis's unit (fit.h
+// "Uncertainty").
+inline constexpr double kCollapsedFraction = 1e-3;
 
 struct FitResult {
   FitStatus status = FitStatus::kFailed;
@@ -323,7 +325,8 @@ struct FitResult {
   std::array<double, kNumParameters> scale{};
   std::array<bool, kNumParameters> log_scale{};  // p = scale exp(theta) where true
   // The analysis's unit of each parameter ("Uncertainty" above): |estimate|
-  // for a log-scaled one (not below kAnalysisScaleFloor x scale), scale else.
+  // for a log-scaled one (scale if it collapsed below kCollapsedFraction x
+  // scale), scale else.
   std::array<double, kNumParameters> analysis_scale{};
   std::vector<int> free;              // free parameter indices (the order below)
   std::vector<double> std_error;      // [unit]; NaN when undefined
