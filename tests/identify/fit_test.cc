@@ -479,9 +479,10 @@ TEST(Identify, AFarAutoStartIsRepeatedFromTheEstimateForTheAnalysis) {
 
 // The analysis is in units of the estimate (fit.h "Uncertainty"), so two
 // starts that end at the same optimum give the same verdicts and errors:
-// before, with the start as the unit, a start 100 x off made every relative
-// error 100 x off (at the walkthrough's optimum, from starts x / 100 in Bv,
-// Fv, kg: 24 constants "not determined" against 5 from the truth).
+// before, with the start as the unit, a start 100 x off made its relative
+// error 100 x off (at one optimum of 20 s angles-only logs, from two far
+// computed starts: 24 constants "not determined" from one, 5 from the other;
+// docs/identify.md "Uncertainty and identifiability").
 TEST(Fit, TheAnalysisDoesNotDependOnTheStart) {
   const Parameters truth = Truth();
   // 8 s logs in every build: on the sanitizer build's usual 4 s the two
